@@ -1,0 +1,441 @@
+"""Scene files: the typed schema, loading, and validation with clear errors.
+
+A scene is a YAML file read with ``pydrake.common.yaml.yaml_load_typed`` into the
+dataclasses below. Lengths are metres, angles degrees in files (radians inside the
+library), powers watts. Every field carries a comment; the public keys are documented
+in README.md ("Scene files").
+
+Bad input ends in one :class:`SceneError` naming the file, the key path and what was
+expected. We walk the raw YAML tree against the schema before handing it to
+``yaml_load_typed`` because Drake's loader reports neither the file nor the key path
+(and would, for instance, iterate a string where a list was expected).
+"""
+
+
+
+import dataclasses
+import hashlib
+import math
+import typing
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+
+class SceneError(ValueError):
+    """A scene file that cannot be used; the message names file, key path and fix."""
+
+    def __init__(self, file: str | Path, key_path: str, problem: str):
+        self.file = str(file)
+        self.key_path = key_path
+        self.problem = problem
+        super().__init__(f"{self.file}: {key_path or '<top level>'}: {problem}")
+
+
+def _vec(*values: float):
+    return dataclasses.field(default_factory=lambda: list(values))
+
+
+# ----------------------------------------------------------------------------------
+# Schema.
+# ----------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class RoomReflectance:
+    """Diffuse (Lambertian) reflectances of the room's inner faces, in [0, 1]."""
+
+    floor: float = 0.3  # grey carpet / concrete, typical indoor value
+    ceiling: float = 0.8  # white painted ceiling
+    walls: float = 0.6  # light painted walls
+
+
+@dataclasses.dataclass
+class Room:
+    """An axis-aligned enclosure; its six inner faces reflect and collide."""
+
+    min: list[float] = _vec(-5.0, -5.0, 0.0)  # m, world frame corner
+    max: list[float] = _vec(5.0, 5.0, 3.0)  # m, opposite corner
+    reflectance: RoomReflectance = dataclasses.field(default_factory=RoomReflectance)
+
+
+@dataclasses.dataclass
+class Box:
+    """A solid box obstacle (furniture, wall segment)."""
+
+    center: list[float] = _vec(0.0, 0.0, 0.5)  # m, world frame
+    size: list[float] = _vec(1.0, 1.0, 1.0)  # m, full extents along the box axes
+    yaw_deg: float = 0.0  # deg, rotation about world z
+    reflectance: float = 0.5  # diffuse reflectance of all its faces
+    name: str = ""  # optional label for logs and Meshcat
+
+
+@dataclasses.dataclass
+class MeshObstacle:
+    """A triangle mesh obstacle in any format trimesh loads."""
+
+    file: str = ""  # path relative to the scene file
+    position: list[float] = _vec(0.0, 0.0, 0.0)  # m, world frame
+    rpy_deg: list[float] = _vec(0.0, 0.0, 0.0)  # deg, roll-pitch-yaw (extrinsic x-y-z)
+    scale: float = 1.0  # uniform scale applied before the pose
+    reflectance: float = 0.5  # diffuse reflectance of all its faces
+    name: str = ""
+
+
+@dataclasses.dataclass
+class Lambertian:
+    """Generalised Lambertian I = (m+1)/(2 pi) P cos^m(theta); give one of the two."""
+
+    order: float | None = None  # m >= 0 (m = 1: ideal Lambertian)
+    half_power_angle_deg: float | None = None  # m = -ln 2 / ln cos(phi_half)
+
+
+@dataclasses.dataclass
+class Tabulated:
+    """Axially symmetric table of relative intensity against the angle off the axis."""
+
+    angles_deg: list[float] = dataclasses.field(default_factory=list)  # 0 .. 180
+    relative_intensity: list[float] = dataclasses.field(default_factory=list)  # >= 0
+
+
+@dataclasses.dataclass
+class PaperSource:
+    """One of the four light fields the AIRA paper measured (see emitters.py)."""
+
+    name: str = "ir_bulb"  # ir_bulb | vcsel_no_lens | vcsel_lens1 | vcsel_lens2
+
+
+PAPER_SOURCE_NAMES = ("ir_bulb", "vcsel_no_lens", "vcsel_lens1", "vcsel_lens2")
+
+Pattern = typing.Union[PaperSource, Lambertian, Tabulated]
+
+
+@dataclasses.dataclass
+class Emitter:
+    """A point light source with an axially symmetric radiant intensity pattern."""
+
+    name: str = "bulb"
+    position: list[float] = _vec(0.0, 0.0, 0.05)  # m, world frame
+    direction: list[float] = _vec(0.0, 0.0, 1.0)  # pattern axis, any non-zero length
+    # W, optical (radiant) power. The default is the IR bulb calibration, see
+    # emitters.IR_BULB_RADIANT_POWER_W for how it was derived.
+    radiant_power_w: float = 1.0
+    pattern: Pattern = dataclasses.field(default_factory=PaperSource)
+
+
+@dataclasses.dataclass
+class Station:
+    """The landing pad: a glass sheet with the IR bulb centred beneath it."""
+
+    position: list[float] = _vec(0.0, 0.0, 0.10)  # m, centre of the glass top face
+    pad_size: list[float] = _vec(0.20, 0.25)  # m, glass sheet x and y (paper: 20 x 25 cm)
+    # Anti-reflective glass: ~0.5 % reflection per coated face plus ~1 % bulk absorption
+    # at 850 nm, so ~0.98 (the paper shows "minimal effect" of the glass).
+    glass_transmittance: float = 0.98
+    glass_thickness_m: float = 0.004  # m, a common 4 mm sheet
+    yaw_deg: float = 0.0  # deg, rotation of the pad about world z
+
+
+@dataclasses.dataclass
+class Scene:
+    """Everything optical and geometric about one environment."""
+
+    description: str = ""  # free text: layout, sources, which paper figure
+    room: Room | None = None
+    boxes: list[Box] = dataclasses.field(default_factory=list)
+    meshes: list[MeshObstacle] = dataclasses.field(default_factory=list)
+    emitters: list[Emitter] = dataclasses.field(default_factory=list)
+    station: Station | None = None
+    # Named start points: name -> [x, y, z] or [x, y, z, yaw_deg] (m, m, m, deg).
+    starts: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+
+
+# ----------------------------------------------------------------------------------
+# Raw-tree check against the schema (names the key path).
+# ----------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class _Tagged:
+    tag: str
+    value: typing.Any
+
+
+class _TagKeepingLoader(yaml.SafeLoader):
+    pass
+
+
+def _construct_tagged(loader, tag_suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        value = loader.construct_mapping(node, deep=True)
+    elif isinstance(node, yaml.SequenceNode):
+        value = loader.construct_sequence(node, deep=True)
+    else:
+        value = loader.construct_scalar(node)
+    return _Tagged(tag_suffix, value)
+
+
+_TagKeepingLoader.add_multi_constructor("!", _construct_tagged)
+
+
+def _type_name(schema) -> str:
+    origin = typing.get_origin(schema)
+    if origin in (list, typing.List):
+        return f"a list of {_type_name(typing.get_args(schema)[0])}"
+    if origin in (dict, typing.Dict):
+        return f"a mapping to {_type_name(typing.get_args(schema)[1])}"
+    if schema is float:
+        return "a number"
+    if schema is str:
+        return "a string"
+    if dataclasses.is_dataclass(schema):
+        return f"a mapping ({schema.__name__})"
+    return str(schema)
+
+
+def _check_tree(node, schema, path: str, file) -> None:
+    """Raises SceneError where `node` (raw YAML) does not fit `schema`."""
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        options = [a for a in args if a is not type(None)]
+        if node is None:
+            if type(None) in args:
+                return
+            raise SceneError(file, path, f"missing value; expected {_type_name(options[0])}")
+        if len(options) == 1:
+            _check_tree(node, options[0], path, file)
+            return
+        names = [o.__name__ for o in options]
+        if isinstance(node, _Tagged):
+            match = [o for o in options if o.__name__ == node.tag]
+            if not match:
+                raise SceneError(
+                    file, path, f"unknown tag !{node.tag}; expected one of "
+                    + ", ".join("!" + n for n in names))
+            _check_tree(node.value, match[0], path, file)
+            return
+        # Drake's loader takes an untagged mapping as the first option.
+        _check_tree(node, options[0], path, file)
+        return
+    if isinstance(node, _Tagged):
+        raise SceneError(file, path, f"unexpected tag !{node.tag}; expected {_type_name(schema)}")
+    if dataclasses.is_dataclass(schema):
+        if node is None:
+            return
+        if not isinstance(node, dict):
+            raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
+        hints = typing.get_type_hints(schema)
+        for key, value in node.items():
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in hints:
+                raise SceneError(
+                    file, sub, f"unknown key '{key}'; expected one of: "
+                    + ", ".join(hints))
+            _check_tree(value, hints[key], sub, file)
+        return
+    if origin in (list, typing.List):
+        if not isinstance(node, list):
+            raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
+        for i, item in enumerate(node):
+            _check_tree(item, args[0], f"{path}[{i}]", file)
+        return
+    if origin in (dict, typing.Dict):
+        if not isinstance(node, dict):
+            raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
+        for key, value in node.items():
+            _check_tree(value, args[1], f"{path}.{key}", file)
+        return
+    if schema is float:
+        if isinstance(node, bool) or not isinstance(node, (int, float)):
+            raise SceneError(file, path, f"expected a number, got {node!r}")
+        if not math.isfinite(node):
+            raise SceneError(file, path, f"expected a finite number, got {node!r}")
+        return
+    if schema is str:
+        if not isinstance(node, str):
+            raise SceneError(file, path, f"expected a string, got {node!r}")
+        return
+    raise TypeError(f"schema type {schema} not handled at {path}")  # a bug, not input
+
+
+# ----------------------------------------------------------------------------------
+# Semantic validation.
+# ----------------------------------------------------------------------------------
+
+
+def _require_len(values, n, file, path):
+    if len(values) != n:
+        raise SceneError(file, path, f"expected {n} numbers, got {len(values)}")
+
+
+def _require_reflectance(r, file, path):
+    if not 0.0 <= r <= 1.0:
+        raise SceneError(file, path, f"reflectance must lie in [0, 1], got {r}")
+
+
+def _validate_pattern(pattern, file, path):
+    if isinstance(pattern, Lambertian):
+        given = [pattern.order is not None, pattern.half_power_angle_deg is not None]
+        if sum(given) != 1:
+            raise SceneError(file, path, "give exactly one of 'order' or "
+                             "'half_power_angle_deg' for !Lambertian")
+        if pattern.order is not None and pattern.order < 0:
+            raise SceneError(file, f"{path}.order",
+                             f"Lambertian order must be >= 0, got {pattern.order}")
+        phi = pattern.half_power_angle_deg
+        if phi is not None and not 0.0 < phi < 90.0:
+            raise SceneError(file, f"{path}.half_power_angle_deg",
+                             f"half-power angle must lie in (0, 90) deg, got {phi}")
+    elif isinstance(pattern, Tabulated):
+        a = np.asarray(pattern.angles_deg, float)
+        v = np.asarray(pattern.relative_intensity, float)
+        if len(a) < 2 or len(a) != len(v):
+            raise SceneError(file, path, "angles_deg and relative_intensity need the same "
+                             f"length >= 2, got {len(a)} and {len(v)}")
+        if a[0] != 0.0 or a[-1] > 180.0 or np.any(np.diff(a) <= 0):
+            raise SceneError(file, f"{path}.angles_deg", "angles must start at 0, increase "
+                             "strictly and end at or below 180 deg")
+        if np.any(v < 0) or not np.any(v > 0):
+            raise SceneError(file, f"{path}.relative_intensity",
+                             "values must be >= 0 and not all zero")
+    elif isinstance(pattern, PaperSource):
+        if pattern.name not in PAPER_SOURCE_NAMES:
+            raise SceneError(file, f"{path}.name", f"unknown paper source '{pattern.name}'; "
+                             "expected one of " + ", ".join(PAPER_SOURCE_NAMES))
+
+
+def rotation_rpy_deg(rpy_deg) -> np.ndarray:
+    """R_WB for extrinsic roll-pitch-yaw in degrees (Drake's RollPitchYaw convention)."""
+    r, p, y = np.radians(rpy_deg)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def point_inside_box(box: Box, p_W) -> bool:
+    R = rotation_rpy_deg([0.0, 0.0, box.yaw_deg])
+    p_B = R.T @ (np.asarray(p_W, float) - np.asarray(box.center, float))
+    return bool(np.all(np.abs(p_B) < 0.5 * np.asarray(box.size, float)))
+
+
+def load_mesh_obstacle(mesh: MeshObstacle):
+    """The obstacle's trimesh in the world frame (mesh.file already resolved)."""
+    import trimesh
+
+    loaded = trimesh.load(mesh.file, force="mesh")
+    T = np.eye(4)
+    T[:3, :3] = rotation_rpy_deg(mesh.rpy_deg) * mesh.scale
+    T[:3, 3] = mesh.position
+    loaded.apply_transform(T)
+    return loaded
+
+
+def _validate(scene: Scene, file: Path) -> None:
+    if scene.room is not None:
+        _require_len(scene.room.min, 3, file, "room.min")
+        _require_len(scene.room.max, 3, file, "room.max")
+        lo, hi = np.asarray(scene.room.min), np.asarray(scene.room.max)
+        if np.any(lo >= hi):
+            raise SceneError(file, "room", f"room min {lo.tolist()} must be below max "
+                             f"{hi.tolist()} on every axis")
+        for face in ("floor", "ceiling", "walls"):
+            _require_reflectance(getattr(scene.room.reflectance, face), file,
+                                 f"room.reflectance.{face}")
+    for i, box in enumerate(scene.boxes):
+        _require_len(box.center, 3, file, f"boxes[{i}].center")
+        _require_len(box.size, 3, file, f"boxes[{i}].size")
+        if min(box.size) <= 0:
+            raise SceneError(file, f"boxes[{i}].size", f"sizes must be > 0, got {box.size}")
+        _require_reflectance(box.reflectance, file, f"boxes[{i}].reflectance")
+    for i, mesh in enumerate(scene.meshes):
+        _require_len(mesh.position, 3, file, f"meshes[{i}].position")
+        _require_len(mesh.rpy_deg, 3, file, f"meshes[{i}].rpy_deg")
+        if mesh.scale <= 0:
+            raise SceneError(file, f"meshes[{i}].scale", f"scale must be > 0, got {mesh.scale}")
+        _require_reflectance(mesh.reflectance, file, f"meshes[{i}].reflectance")
+        resolved = (file.parent / mesh.file).resolve()
+        if not mesh.file or not resolved.is_file():
+            raise SceneError(file, f"meshes[{i}].file", f"mesh file '{mesh.file}' not found "
+                             f"(paths are relative to the scene file)")
+        mesh.file = str(resolved)
+    for i, emitter in enumerate(scene.emitters):
+        path = f"emitters[{i}]"
+        _require_len(emitter.position, 3, file, f"{path}.position")
+        _require_len(emitter.direction, 3, file, f"{path}.direction")
+        if np.linalg.norm(emitter.direction) < 1e-12:
+            raise SceneError(file, f"{path}.direction", "direction must have non-zero length")
+        if emitter.radiant_power_w <= 0:
+            raise SceneError(file, f"{path}.radiant_power_w",
+                             f"radiant power must be > 0 W, got {emitter.radiant_power_w}")
+        _validate_pattern(emitter.pattern, file, f"{path}.pattern")
+        p = np.asarray(emitter.position)
+        if scene.room is not None and (np.any(p <= scene.room.min)
+                                       or np.any(p >= scene.room.max)):
+            raise SceneError(file, f"{path}.position", f"emitter at {p.tolist()} lies outside "
+                             "the room")
+        for j, box in enumerate(scene.boxes):
+            if point_inside_box(box, p):
+                raise SceneError(file, f"{path}.position", f"emitter at {p.tolist()} lies "
+                                 f"inside obstacle boxes[{j}]")
+        for j, mesh in enumerate(scene.meshes):
+            solid = load_mesh_obstacle(mesh)
+            if solid.is_watertight and bool(solid.contains(p[None, :])[0]):
+                raise SceneError(file, f"{path}.position", f"emitter at {p.tolist()} lies "
+                                 f"inside obstacle meshes[{j}]")
+    if scene.station is not None:
+        st = scene.station
+        _require_len(st.position, 3, file, "station.position")
+        _require_len(st.pad_size, 2, file, "station.pad_size")
+        if min(st.pad_size) <= 0:
+            raise SceneError(file, "station.pad_size", f"sizes must be > 0, got {st.pad_size}")
+        if not 0.0 < st.glass_transmittance <= 1.0:
+            raise SceneError(file, "station.glass_transmittance",
+                             f"transmittance must lie in (0, 1], got {st.glass_transmittance}")
+        if st.glass_thickness_m <= 0:
+            raise SceneError(file, "station.glass_thickness_m", "thickness must be > 0")
+    for name, start in scene.starts.items():
+        if len(start) not in (3, 4):
+            raise SceneError(file, f"starts.{name}", "expected [x, y, z] or "
+                             f"[x, y, z, yaw_deg], got {start}")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Reads and validates a scene file; raises SceneError on any bad input."""
+    file = Path(path)
+    if not file.is_file():
+        raise SceneError(file, "", "scene file not found")
+    text = file.read_text()
+    try:
+        raw = yaml.load(text, Loader=_TagKeepingLoader)
+    except yaml.YAMLError as e:
+        raise SceneError(file, "", f"not valid YAML: {e}") from None
+    if raw is None:
+        raw = {}
+    _check_tree(raw, Scene, "", file)
+    scene = yaml_load_typed(schema=Scene, data=text)
+    _validate(scene, file)
+    return scene
+
+
+def scene_content_hash(path: str | Path) -> str:
+    """SHA-256 over the scene text and every mesh it references: a cache key."""
+    file = Path(path)
+    digest = hashlib.sha256(file.read_bytes())
+    for mesh in load_scene(file).meshes:
+        digest.update(Path(mesh.file).read_bytes())
+    return digest.hexdigest()
+
+
+def start_pose(scene: Scene, name: str, file: str | Path = "<scene>"):
+    """(p_W [m], yaw [rad]) of a named start point."""
+    if name not in scene.starts:
+        raise SceneError(file, f"starts.{name}", "no such start; known: "
+                         + (", ".join(scene.starts) or "none"))
+    values = scene.starts[name]
+    yaw_deg = values[3] if len(values) == 4 else 0.0
+    return np.asarray(values[:3], float), math.radians(yaw_deg)
