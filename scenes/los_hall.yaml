@@ -1,0 +1,28 @@
+# The default scene: a large indoor hall with the landing station at its centre.
+# 30 x 30 x 3 m, large enough for line-of-sight starts 11 m away in any direction
+# (the paper's AIRA range at 1 m height, section "Line of Sight Evaluation").
+description: >
+  Indoor hall, 30 x 30 x 3 m, ordinary reflectances (floor 0.3, walls 0.6,
+  ceiling 0.8). Landing station (20 x 25 cm anti-reflective glass, 10 cm above the
+  floor) at the origin with the IR bulb 5 cm beneath the glass.
+room:
+  min: [-15.0, -15.0, 0.0]
+  max: [15.0, 15.0, 3.0]
+  reflectance: {floor: 0.3, ceiling: 0.8, walls: 0.6}
+station:
+  position: [0.0, 0.0, 0.10]
+  pad_size: [0.20, 0.25]
+  glass_transmittance: 0.98
+emitters:
+  - name: ir_bulb
+    position: [0.0, 0.0, 0.05]
+    direction: [0.0, 0.0, 1.0]
+    radiant_power_w: 1.0   # replaced by the calibrated IR bulb power (emitters.py)
+    pattern: !PaperSource {name: ir_bulb}
+starts:
+  near_0_5m: [0.5, 0.0, 1.1]
+  near_0_8m: [0.8, 0.0, 1.1]
+  one_m: [1.0, 0.0, 1.1]
+  three_m: [3.0, 0.0, 1.1]
+  six_m: [0.0, 6.0, 1.0]
+  ten_m: [-7.07, -7.07, 1.2]
