@@ -195,7 +195,7 @@ def _type_name(schema) -> str:
     return str(schema)
 
 
-def _check_tree(node, schema, path: str, file) -> None:
+def check_yaml_tree(node, schema, path: str, file) -> None:
     """Raises SceneError where `node` (raw YAML) does not fit `schema`."""
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
@@ -206,7 +206,7 @@ def _check_tree(node, schema, path: str, file) -> None:
                 return
             raise SceneError(file, path, f"missing value; expected {_type_name(options[0])}")
         if len(options) == 1:
-            _check_tree(node, options[0], path, file)
+            check_yaml_tree(node, options[0], path, file)
             return
         names = [o.__name__ for o in options]
         if isinstance(node, _Tagged):
@@ -215,10 +215,10 @@ def _check_tree(node, schema, path: str, file) -> None:
                 raise SceneError(
                     file, path, f"unknown tag !{node.tag}; expected one of "
                     + ", ".join("!" + n for n in names))
-            _check_tree(node.value, match[0], path, file)
+            check_yaml_tree(node.value, match[0], path, file)
             return
         # Drake's loader takes an untagged mapping as the first option.
-        _check_tree(node, options[0], path, file)
+        check_yaml_tree(node, options[0], path, file)
         return
     if isinstance(node, _Tagged):
         raise SceneError(file, path, f"unexpected tag !{node.tag}; expected {_type_name(schema)}")
@@ -234,25 +234,33 @@ def _check_tree(node, schema, path: str, file) -> None:
                 raise SceneError(
                     file, sub, f"unknown key '{key}'; expected one of: "
                     + ", ".join(hints))
-            _check_tree(value, hints[key], sub, file)
+            check_yaml_tree(value, hints[key], sub, file)
         return
     if origin in (list, typing.List):
         if not isinstance(node, list):
             raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
         for i, item in enumerate(node):
-            _check_tree(item, args[0], f"{path}[{i}]", file)
+            check_yaml_tree(item, args[0], f"{path}[{i}]", file)
         return
     if origin in (dict, typing.Dict):
         if not isinstance(node, dict):
             raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
         for key, value in node.items():
-            _check_tree(value, args[1], f"{path}.{key}", file)
+            check_yaml_tree(value, args[1], f"{path}.{key}", file)
         return
     if schema is float:
         if isinstance(node, bool) or not isinstance(node, (int, float)):
             raise SceneError(file, path, f"expected a number, got {node!r}")
         if not math.isfinite(node):
             raise SceneError(file, path, f"expected a finite number, got {node!r}")
+        return
+    if schema is int:
+        if isinstance(node, bool) or not isinstance(node, int):
+            raise SceneError(file, path, f"expected an integer, got {node!r}")
+        return
+    if schema is bool:
+        if not isinstance(node, bool):
+            raise SceneError(file, path, f"expected true or false, got {node!r}")
         return
     if schema is str:
         if not isinstance(node, str):
@@ -404,11 +412,10 @@ def _validate(scene: Scene, file: Path) -> None:
                              f"[x, y, z, yaw_deg], got {start}")
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Reads and validates a scene file; raises SceneError on any bad input."""
-    file = Path(path)
+def load_typed_yaml(file: Path, schema):
+    """yaml_load_typed of a file, after a key-path-naming check of its raw tree."""
     if not file.is_file():
-        raise SceneError(file, "", "scene file not found")
+        raise SceneError(file, "", "file not found")
     text = file.read_text()
     try:
         raw = yaml.load(text, Loader=_TagKeepingLoader)
@@ -416,8 +423,14 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(file, "", f"not valid YAML: {e}") from None
     if raw is None:
         raw = {}
-    _check_tree(raw, Scene, "", file)
-    scene = yaml_load_typed(schema=Scene, data=text)
+    check_yaml_tree(raw, schema, "", file)
+    return yaml_load_typed(schema=schema, data=text)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Reads and validates a scene file; raises SceneError on any bad input."""
+    file = Path(path)
+    scene = load_typed_yaml(file, Scene)
     _validate(scene, file)
     return scene
 

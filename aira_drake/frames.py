@@ -1,0 +1,39 @@
+"""Small frame helpers on the drone's free-body state, plain numpy.
+
+The free-body state of the drone, as Drake's MultibodyPlant orders it:
+positions [qw, qx, qy, qz, x, y, z] (unit quaternion of R_WB, p_WB in m) then
+velocities [wx, wy, wz, vx, vy, vz] (w_WB in rad/s, v_WB in m/s, both in W).
+"""
+
+import math
+
+import numpy as np
+
+STATE_SIZE = 13
+
+
+def rotation_from_quaternion_wxyz(q) -> np.ndarray:
+    """R_WB from a (not necessarily normalised) quaternion [w, x, y, z]."""
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def yaw_from_rotation(R_WB) -> float:
+    """Heading of the body x axis about world z, rad."""
+    return math.atan2(R_WB[1, 0], R_WB[0, 0])
+
+
+def split_drone_state(x):
+    """(R_WB, p_WB, w_WB, v_WB) from the 13-element free-body state."""
+    x = np.asarray(x, float)
+    return rotation_from_quaternion_wxyz(x[0:4]), x[4:7], x[7:10], x[10:13]
+
+
+def heading_velocity(v_WB, yaw_rad) -> np.ndarray:
+    """v expressed in the heading frame H (yaw-aligned, z up)."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([c * v_WB[0] + s * v_WB[1], -s * v_WB[0] + c * v_WB[1], v_WB[2]])

@@ -1,0 +1,73 @@
+"""Light reaching each photodiode from the scene's emitters."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from aira_drake import frames, photodiode, rigs, transport
+
+
+class LightTransport(LeafSystem):
+    """Effective irradiance at each photodiode of the rig, from the drone's pose.
+
+    Direct light with occlusion by the scene and the pad glass (aira_drake.transport);
+    the photodiodes' angular response and field of view are applied here, so the output
+    is the power per unit active area that reaches each detector.
+
+    .. pydrake_system::
+
+        name: LightTransport
+        input_ports:
+        - drone_state
+        - servo_tilt
+        - radiant_power_w
+        output_ports:
+        - effective_irradiance
+
+    drone_state: (13,) free-body state of the drone (see aira_drake.frames).
+    servo_tilt: (1,) rad, tilt of the motorized photodiode (0 side, pi/2 down).
+    radiant_power_w: (n_emitters,) W, from the Bulb.
+    effective_irradiance: (n_photodiodes,) W/m^2.
+    """
+
+    def __init__(self, geometry, emitters, rig, photodiode_params):
+        super().__init__()
+        self._geometry = geometry
+        self._emitters = list(emitters)
+        self._nominal_power = np.array([e.radiant_power_w for e in self._emitters])
+        self._rig = rig
+        self._pd_params = photodiode_params
+        n = len(rig.mounts)
+        self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
+        self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
+        self._power_port = self.DeclareVectorInputPort("radiant_power_w", len(self._emitters))
+        self._irradiance_port = self.DeclareVectorOutputPort(
+            "effective_irradiance", n, self._calc_irradiance)
+
+    def get_drone_state_input_port(self):
+        return self._state_port
+
+    def get_tilt_input_port(self):
+        return self._tilt_port
+
+    def get_radiant_power_input_port(self):
+        return self._power_port
+
+    def get_irradiance_output_port(self):
+        return self._irradiance_port
+
+    def photodiode_frames_W(self, drone_state, tilt_rad):
+        """(p_WP, n_W) of every photodiode, (N,3) each."""
+        R_WB, p_WB, _, _ = frames.split_drone_state(drone_state)
+        p_BP, n_B = rigs.photodiode_frames_B(self._rig, tilt_rad)
+        return p_WB + p_BP @ R_WB.T, n_B @ R_WB.T
+
+    def _calc_irradiance(self, context, output):
+        p_WP, n_W = self.photodiode_frames_W(
+            self._state_port.Eval(context), self._tilt_port.Eval(context)[0])
+        scale = self._power_port.Eval(context) / self._nominal_power
+        E = transport.direct_irradiance(
+            self._geometry, self._emitters, p_WP, n_W,
+            fov_deg=self._pd_params.fov_deg,
+            angular_response=lambda c: photodiode.angular_response(c, self._pd_params),
+            emitter_power_scale=scale)
+        output.SetFromVector(E)
