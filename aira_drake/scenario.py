@@ -1,0 +1,82 @@
+"""A landing scenario: which scene, drone, rig, start, seed and rates; typed YAML."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from aira_drake import guidance, photodiode, rigs, vehicle
+from aira_drake.scene import SceneError, load_scene, load_typed_yaml, start_pose
+from aira_drake.servo import ServoParams
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One episode's configuration. Every run is a pure function of it (seed included)."""
+
+    scene_file: str = "scenes/los_hall.yaml"  # relative to the scenario file, or the cwd
+    vehicle: str = "palm"  # palm | mini2 (aira_drake.vehicle)
+    rig: str = "aira"  # aira | mpd | spd | arpd3 | arpd6 | arpdN (aira_drake.rigs)
+    start: list[float] = dataclasses.field(default_factory=lambda: [3.0, 0.0, 1.1])  # m
+    start_yaw_deg: float = 0.0  # deg, heading of the body x axis at the start
+    start_name: str = ""  # a named start of the scene (its `starts:`); overrides `start`
+    seed: int = 0  # one seed per episode: sensor noise and every other random draw
+    duration_s: float = 120.0  # s of simulated time before the episode times out
+    # 2 ms resolves the motor lag (tens of ms) and the rigid contact at touchdown.
+    plant_time_step_s: float = 0.002
+    # Attitude loops of small flight controllers run at hundreds of Hz; 200 Hz is enough
+    # for the attitude bandwidth used here (see vehicle.FlightControllerGains).
+    controller_rate_hz: float = 200.0
+    # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
+    guidance_rate_hz: float = 25.0
+    bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode
+    photodiode: photodiode.Opt101Params = dataclasses.field(
+        default_factory=photodiode.Opt101Params)
+    adc: photodiode.AdcParams = dataclasses.field(default_factory=photodiode.AdcParams)
+    servo: ServoParams = dataclasses.field(default_factory=ServoParams)
+    guidance: guidance.GuidanceParams = dataclasses.field(
+        default_factory=guidance.GuidanceParams)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Reads a scenario file; its scene_file is resolved relative to the file."""
+    file = Path(path)
+    scenario = load_typed_yaml(file, Scenario)
+    scene_path = Path(scenario.scene_file)
+    if not scene_path.is_absolute():
+        scene_path = file.parent / scene_path
+    scenario.scene_file = str(scene_path)
+    validate_scenario(scenario, file)
+    return scenario
+
+
+def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
+    """Raises SceneError naming the field when the scenario cannot be run."""
+    try:
+        vehicle.vehicle_params(scenario.vehicle)
+    except ValueError as e:
+        raise SceneError(file, "vehicle", str(e)) from None
+    try:
+        rigs.make_rig(scenario.rig)
+    except ValueError as e:
+        raise SceneError(file, "rig", str(e)) from None
+    if len(scenario.start) != 3 or not np.all(np.isfinite(scenario.start)):
+        raise SceneError(file, "start", f"expected [x, y, z] in m, got {scenario.start}")
+    for name in ("duration_s", "plant_time_step_s", "controller_rate_hz",
+                 "guidance_rate_hz"):
+        if not getattr(scenario, name) > 0:
+            raise SceneError(file, name, f"must be > 0, got {getattr(scenario, name)}")
+    if scenario.bulb_power_scale < 0:
+        raise SceneError(file, "bulb_power_scale", "must be >= 0")
+
+
+def resolved_start(scenario: Scenario, scene) -> tuple[np.ndarray, float]:
+    """(p_WB [m], yaw [rad]) where the episode starts."""
+    if scenario.start_name:
+        return start_pose(scene, scenario.start_name, scenario.scene_file)
+    return np.asarray(scenario.start, float), math.radians(scenario.start_yaw_deg)
+
+
+def load_scenario_scene(scenario: Scenario):
+    return load_scene(scenario.scene_file)

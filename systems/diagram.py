@@ -1,0 +1,118 @@
+"""The landing Diagram: quadrotor, bulb, light transport, sensors, servo and guidance."""
+
+from pydrake.common import RandomDistribution
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, RandomSource
+
+from aira_drake import emitters as emitters_lib
+from aira_drake import guidance as guidance_lib
+from aira_drake import photodiode, rigs, vehicle
+from aira_drake.geometry import SceneGeometry
+from aira_drake.scenario import Scenario, load_scenario_scene, validate_scenario
+from systems.bulb import Bulb
+from systems.flight_controller import AddFlightController
+from systems.guidance import Guidance
+from systems.light_transport import LightTransport
+from systems.photodiode_array import PhotodiodeArray
+from systems.quadrotor import AddQuadrotor
+from systems.scene_plant import AddSceneToPlant
+from systems.servo import TiltServo
+
+# Names of the subsystems, for diagram.GetSubsystemByName.
+PLANT = "plant"
+BULB = "bulb"
+TRANSPORT = "light_transport"
+PHOTODIODES = "photodiodes"
+NOISE = "photodiode_noise"
+SERVO = "tilt_servo"
+GUIDANCE = "guidance"
+CONTROLLER = "flight_controller"
+# Loggers, sampled at the guidance rate.
+LOG_STATE = "log_drone_state"
+LOG_READINGS = "log_readings"
+LOG_PHASE = "log_phase"
+LOG_TILT = "log_tilt"
+
+
+def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry=None):
+    """Builds the closed-loop landing Diagram for `scenario` (not mutated).
+
+    `scene` and `geometry` may be passed when the caller already built them (a sweep
+    reuses one SceneGeometry); otherwise they are loaded from scenario.scene_file.
+    With a Meshcat instance, the room, pad, drone, photodiodes, trajectory, phase and
+    readings are drawn (systems.visualization).
+    """
+    validate_scenario(scenario)
+    scene = scene if scene is not None else load_scenario_scene(scenario)
+    geometry = geometry if geometry is not None else SceneGeometry.from_scene(scene)
+    rig = rigs.make_rig(scenario.rig)
+    params = vehicle.vehicle_params(scenario.vehicle)
+    emitters = emitters_lib.emitters_from_scene(scene)
+    if not emitters:
+        raise ValueError(f"{scenario.scene_file}: the scene has no emitters to land on")
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.plant_time_step_s)
+    plant.set_name(PLANT)
+    AddSceneToPlant(plant, scene)
+    quad = AddQuadrotor(builder, plant, params)
+    plant.Finalize()
+    controller = AddFlightController(builder, quad, plant, params,
+                                     rate_hz=scenario.controller_rate_hz)
+    controller.set_name(CONTROLLER)
+    drone_state = plant.get_state_output_port(quad.model_instance)
+
+    bulb = builder.AddSystem(Bulb([scenario.bulb_power_scale * e.radiant_power_w
+                                   for e in emitters]))
+    bulb.set_name(BULB)
+    transport = builder.AddSystem(LightTransport(geometry, emitters, rig, scenario.photodiode))
+    transport.set_name(TRANSPORT)
+    num_pd = len(rig.mounts)
+    pds = builder.AddSystem(PhotodiodeArray(num_pd, scenario.photodiode, scenario.adc))
+    pds.set_name(PHOTODIODES)
+    noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, num_pd,
+                                           1.0 / scenario.adc.sample_rate_hz))
+    noise.set_name(NOISE)
+    servo = builder.AddSystem(TiltServo(scenario.servo))
+    servo.set_name(SERVO)
+    guide = builder.AddSystem(Guidance(rig, scenario.guidance, scenario.guidance_rate_hz,
+                                       scene))
+    guide.set_name(GUIDANCE)
+
+    builder.Connect(bulb.get_radiant_power_output_port(),
+                    transport.get_radiant_power_input_port())
+    builder.Connect(drone_state, transport.get_drone_state_input_port())
+    builder.Connect(servo.get_tilt_output_port(), transport.get_tilt_input_port())
+    builder.Connect(transport.get_irradiance_output_port(), pds.get_irradiance_input_port())
+    builder.Connect(noise.get_output_port(0), pds.get_noise_input_port())
+    builder.Connect(pds.get_readings_output_port(), guide.get_readings_input_port())
+    builder.Connect(servo.get_tilt_output_port(), guide.get_tilt_input_port())
+    builder.Connect(drone_state, guide.get_drone_state_input_port())
+    builder.Connect(guide.get_tilt_command_output_port(), servo.get_command_input_port())
+    builder.Connect(guide.get_setpoint_output_port(), controller.get_setpoint_input_port())
+
+    log_period = 1.0 / scenario.guidance_rate_hz
+    for port, name in ((drone_state, LOG_STATE),
+                       (pds.get_readings_output_port(), LOG_READINGS),
+                       (guide.get_phase_output_port(), LOG_PHASE),
+                       (servo.get_tilt_output_port(), LOG_TILT)):
+        LogVectorOutput(port, builder, log_period).set_name(name)
+
+    if meshcat is not None:
+        from systems.visualization import AddLandingVisualization
+
+        p_BP, _ = rigs.photodiode_frames_B(rig, 0.0)
+        AddLandingVisualization(
+            builder, meshcat, scene_graph=scene_graph, plant=plant, drone_body=quad.body,
+            scene=scene, photodiode_positions_B=p_BP,
+            photodiode_normals_B_fn=lambda tilt: rigs.photodiode_frames_B(rig, tilt)[1],
+            readings_port=pds.get_readings_output_port(),
+            tilt_port=servo.get_tilt_output_port(),
+            phase_port=guide.get_phase_output_port(),
+            phase_names=list(guidance_lib.PHASES),
+            full_scale_v=photodiode.saturation_voltage(scenario.photodiode))
+
+    diagram = builder.Build()
+    diagram.set_name("aira_landing")
+    return diagram
