@@ -27,7 +27,7 @@ def run_episode(scenario: Scenario, **kwargs) -> episode.EpisodeResult:
 
 
 def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=None,
-                     geometry=None):
+                     geometry=None, realtime_rate: float = 0.0):
     """(EpisodeResult, logs) of one episode; logs as returned by episode_logs."""
     setup_start = time.perf_counter()
     scene = scene if scene is not None else load_scenario_scene(scenario)
@@ -75,9 +75,11 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
 
     simulator.set_monitor(monitor)
     simulator.set_publish_every_time_step(False)
+    simulator.set_target_realtime_rate(realtime_rate)  # 0: as fast as possible
     simulator.Initialize()
     if meshcat is not None and html_path is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
+        # Record for the HTML replay; keep drawing live too when someone is watching.
+        meshcat.StartRecording(set_visualizations_while_recording=realtime_rate > 0)
     setup_time = time.perf_counter() - setup_start
 
     loop_start = time.perf_counter()

@@ -1,0 +1,80 @@
+"""Fly one landing episode: python scripts/land.py --scene SCENE --rig RIG --start X Y Z"""
+
+import argparse
+import sys
+
+import _paths  # noqa: F401  (repo root on sys.path)
+
+from aira_drake.scene import SceneError
+
+
+def parse_args(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scenario", help="scenario YAML (fields of aira_drake.scenario."
+                        "Scenario); the options below override it")
+    parser.add_argument("--scene", help="scene YAML (default scenes/los_hall.yaml)")
+    parser.add_argument("--rig", help="aira | mpd | spd | arpd3 | arpd6 | arpdN")
+    parser.add_argument("--vehicle", help="palm | mini2")
+    parser.add_argument("--start", nargs="+", metavar="X_Y_Z_OR_NAME",
+                        help="start position X Y Z in m, or the name of a start in the scene")
+    parser.add_argument("--yaw", type=float, help="start heading, deg")
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--duration", type=float, help="simulated seconds before timeout")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="serve Meshcat and fly in real time so you can watch")
+    parser.add_argument("--html", help="write a self-contained HTML replay here")
+    parser.add_argument("--json", help="write the episode result as JSON here")
+    parser.add_argument("--plot", help="write a PNG of trajectory and readings here")
+    return parser.parse_args(argv)
+
+
+def scenario_from_args(args):
+    from aira_drake.scenario import Scenario, load_scenario
+
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario()
+    if args.scene:
+        scenario.scene_file = args.scene
+    if args.rig:
+        scenario.rig = args.rig
+    if args.vehicle:
+        scenario.vehicle = args.vehicle
+    if args.start:
+        if len(args.start) == 1:
+            scenario.start_name = args.start[0]
+        elif len(args.start) == 3:
+            try:
+                scenario.start = [float(v) for v in args.start]
+            except ValueError:
+                raise SceneError("--start", "start", f"expected X Y Z numbers, got "
+                                 f"{args.start}") from None
+            scenario.start_name = ""
+        else:
+            raise SceneError("--start", "start", "give X Y Z (m) or one start name")
+    if args.yaw is not None:
+        scenario.start_yaw_deg = args.yaw
+    if args.seed is not None:
+        scenario.seed = args.seed
+    if args.duration is not None:
+        scenario.duration_s = args.duration
+    return scenario
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        scenario = scenario_from_args(args)
+        from systems.landing_job import run_landing_job
+
+        run_landing_job(scenario, meshcat=args.meshcat,
+                        realtime_rate=1.0 if args.meshcat else 0.0,
+                        html_path=args.html, json_path=args.json, plot_path=args.plot)
+    except SceneError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.meshcat:
+        input("Episode finished; press Enter to close Meshcat. ")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
