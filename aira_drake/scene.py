@@ -119,9 +119,10 @@ class Emitter:
     name: str = "bulb"
     position: list[float] = _vec(0.0, 0.0, 0.05)  # m, world frame
     direction: list[float] = _vec(0.0, 0.0, 1.0)  # pattern axis, any non-zero length
-    # W, optical (radiant) power. The default is the IR bulb calibration, see
-    # emitters.IR_BULB_RADIANT_POWER_W for how it was derived.
-    radiant_power_w: float = 1.0
+    # W, optical (radiant) power. The default is the IR bulb calibration rounded,
+    # emitters.IR_BULB_RADIANT_POWER_W = 0.7305 W (direct signal of 1 ADC LSB on a
+    # side-facing OPT101 at 40 m, 1.2 m high); see there for how it was derived.
+    radiant_power_w: float = 0.73
     pattern: Pattern = dataclasses.field(default_factory=PaperSource)
 
 

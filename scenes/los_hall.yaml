@@ -17,7 +17,7 @@ emitters:
   - name: ir_bulb
     position: [0.0, 0.0, 0.05]
     direction: [0.0, 0.0, 1.0]
-    radiant_power_w: 1.0   # replaced by the calibrated IR bulb power (emitters.py)
+    radiant_power_w: 0.73  # W, emitters.IR_BULB_RADIANT_POWER_W (0.7305) rounded: 1 LSB at 40 m
     pattern: !PaperSource {name: ir_bulb}
 starts:
   near_0_5m: [0.5, 0.0, 1.1]
