@@ -1,0 +1,82 @@
+"""Direct (line-of-sight) light transport from point emitters to point receivers.
+
+For a receiver at p with unit normal n, each emitter S at p_S contributes
+
+    E_S = k_S * I_S(theta) * r(cos psi) / d^2 * T_glass * V
+
+(e.g. Kahn and Barry 1997, "Wireless infrared communications", eq. for the LOS gain),
+where d = |p - p_S|, theta is the angle off the emitter axis, psi the incidence angle at
+the receiver (cos psi = n . (p_S - p) / d), r the receiver's relative angular response
+(cos psi for an ideal cosine receiver), zero for psi beyond the field of view or behind
+the receiver, T_glass the station glass transmission along the segment, V = 0 when the
+scene mesh blocks the segment and 1 otherwise, and k_S an optional power scale of the
+emitter (a bulb switched off or flickering). Units: I in W/sr, E in W/m^2.
+
+Reflections (the diffuse, multi-bounce part) are a separate, later computation.
+"""
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from aira_drake.geometry import SURFACE_EPSILON_M, SceneGeometry, glass_transmission
+
+
+def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, normals_W, *,
+                      fov_deg: float = 90.0,
+                      angular_response: Callable[[np.ndarray], np.ndarray] | None = None,
+                      emitter_power_scale=None) -> np.ndarray:
+    """(N,) W/m^2: direct irradiance on receivers at points_W facing normals_W.
+
+    Args:
+        geometry: the scene's optical mesh (occlusion) and station (glass).
+        emitters: emitters.PointEmitter list (p_WS, intensity_w_sr(directions)).
+        points_W: (N, 3) m, receiver positions. A point lying on a surface works: the
+            occlusion test starts SURFACE_EPSILON_M off it along its normal.
+        normals_W: (N, 3) receiver normals (any non-zero length).
+        fov_deg: deg, receiver field of view (half-angle from the normal).
+        angular_response: cos_psi (K,) -> relative response (K,); default the ideal
+            cosine receiver, response = cos psi. The FOV cut-off applies in any case.
+        emitter_power_scale: (len(emitters),) multiplies each emitter's power.
+    """
+    p = np.asarray(points_W, float).reshape(-1, 3)
+    n = np.asarray(normals_W, float).reshape(-1, 3)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    num_rx, num_em = len(p), len(emitters)
+    if num_rx == 0 or num_em == 0:
+        return np.zeros(num_rx)
+    scale = (np.ones(num_em) if emitter_power_scale is None
+             else np.asarray(emitter_power_scale, float).reshape(num_em))
+    cos_fov = math.cos(math.radians(min(max(fov_deg, 0.0), 180.0)))
+
+    p_S = np.stack([np.asarray(e.p_WS, float) for e in emitters])  # (M, 3)
+    v = p[None, :, :] - p_S[:, None, :]  # (M, N, 3) source -> receiver
+    d2 = (v * v).sum(axis=2)
+    d = np.sqrt(d2)
+    safe_d = np.where(d > 0.0, d, 1.0)
+    u = v / safe_d[..., None]  # unit, leaving the source
+    cos_psi = -(u * n[None, :, :]).sum(axis=2)  # receiver sees the source along -u
+    visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 0.0) & (scale[:, None] != 0)
+
+    E = np.zeros((num_em, num_rx))
+    if not visible.any():
+        return E.sum(axis=0)
+    m_idx, r_idx = np.nonzero(visible)
+    # One batched occlusion query for every visible (emitter, receiver) pair.
+    p_rx = p[r_idx] + SURFACE_EPSILON_M * n[r_idx]
+    blocked = geometry.occluded(p_rx, p_S[m_idx])
+    m_idx, r_idx = m_idx[~blocked], r_idx[~blocked]
+    if len(m_idx) == 0:
+        return E.sum(axis=0)
+    c = cos_psi[m_idx, r_idx]
+    response = c if angular_response is None else np.asarray(angular_response(c), float)
+    for j, emitter in enumerate(emitters):
+        sel = m_idx == j
+        if not sel.any():
+            continue
+        rx = r_idx[sel]
+        intensity = np.asarray(emitter.intensity_w_sr(u[j, rx]), float)
+        glass = glass_transmission(geometry.station, p_S[j], p[rx])
+        E[j, rx] = scale[j] * intensity * response[sel] * glass / d2[j, rx]
+    return E.sum(axis=0)
