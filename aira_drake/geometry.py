@@ -38,7 +38,7 @@ SURFACE_EPSILON_M = 1e-4
 # triangles while a 30 x 30 x 3 m hall still gets cells of about 4 m.
 _ROOM_TARGET_CELLS = 150
 
-# m. Thickness of the solid slabs that stand for the room's faces in the FCL world, as a
+# Thickness of the solid slabs that stand for the room's faces in the FCL world, as a
 # fraction of the room size: thick enough that nothing can tunnel through in one step.
 _ROOM_SLAB_FRACTION = 0.5
 
@@ -325,20 +325,20 @@ def glass_transmission(station, p_source_W, p_to_W) -> np.ndarray:
     (pad_size, rotated by yaw_deg about z, centred at station.position), else 1. The
     sheet's 4 mm edges are ignored. ``station`` may be None (no glass: all ones).
     """
-    p_to = np.atleast_2d(np.asarray(p_to_W, float))
-    factor = np.ones(len(p_to))
+    p_to = np.asarray(p_to_W, float).reshape(-1, 3)
     if station is None:
-        return factor
-    s = np.asarray(p_source_W, float)
-    c = np.asarray(station.position, float)
+        return np.ones(len(p_to))
+    s = np.asarray(p_source_W, float).reshape(3)
+    c = station.position
     dz = p_to[:, 2] - s[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (c[2] - s[2]) / dz
-    crosses = np.isfinite(t) & (t >= 0.0) & (t <= 1.0)
-    hit = s + np.where(crosses, t, 0.0)[:, None] * (p_to - s)
-    R = _rotation_z_deg(station.yaw_deg)
-    q = (hit - c) @ R  # rows: R^T (hit - c), pad frame
-    half = 0.5 * np.asarray(station.pad_size, float)
-    inside = (np.abs(q[:, 0]) <= half[0]) & (np.abs(q[:, 1]) <= half[1])
-    factor[crosses & inside] = station.glass_transmittance
-    return factor
+    moving = dz != 0.0
+    t = (c[2] - s[2]) / np.where(moving, dz, 1.0)  # segment parameter at the glass plane
+    crosses = moving & (t >= 0.0) & (t <= 1.0)
+    hx = s[0] + t * (p_to[:, 0] - s[0]) - c[0]
+    hy = s[1] + t * (p_to[:, 1] - s[1]) - c[1]
+    yaw = math.radians(station.yaw_deg)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    # the crossing point in the pad frame: R_z(yaw)^T (hit - centre)
+    inside = ((np.abs(cy * hx + sy * hy) <= 0.5 * station.pad_size[0])
+              & (np.abs(-sy * hx + cy * hy) <= 0.5 * station.pad_size[1]))
+    return np.where(crosses & inside, station.glass_transmittance, 1.0)

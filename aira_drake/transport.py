@@ -42,41 +42,38 @@ def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, nor
     """
     p = np.asarray(points_W, float).reshape(-1, 3)
     n = np.asarray(normals_W, float).reshape(-1, 3)
-    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    n = n / np.sqrt((n * n).sum(axis=1))[:, None]
     num_rx, num_em = len(p), len(emitters)
+    E = np.zeros(num_rx)
     if num_rx == 0 or num_em == 0:
-        return np.zeros(num_rx)
+        return E
     scale = (np.ones(num_em) if emitter_power_scale is None
              else np.asarray(emitter_power_scale, float).reshape(num_em))
     cos_fov = math.cos(math.radians(min(max(fov_deg, 0.0), 180.0)))
 
-    p_S = np.stack([np.asarray(e.p_WS, float) for e in emitters])  # (M, 3)
+    p_S = np.array([e.p_WS for e in emitters], float)  # (M, 3)
     v = p[None, :, :] - p_S[:, None, :]  # (M, N, 3) source -> receiver
     d2 = (v * v).sum(axis=2)
     d = np.sqrt(d2)
-    safe_d = np.where(d > 0.0, d, 1.0)
-    u = v / safe_d[..., None]  # unit, leaving the source
-    cos_psi = -(u * n[None, :, :]).sum(axis=2)  # receiver sees the source along -u
+    u = v / np.where(d > 0.0, d, 1.0)[..., None]  # unit, leaving the source
+    cos_psi = -(u * n[None, :, :]).sum(axis=2)  # the receiver sees the source along -u
     visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 0.0) & (scale[:, None] != 0)
-
-    E = np.zeros((num_em, num_rx))
-    if not visible.any():
-        return E.sum(axis=0)
     m_idx, r_idx = np.nonzero(visible)
-    # One batched occlusion query for every visible (emitter, receiver) pair.
-    p_rx = p[r_idx] + SURFACE_EPSILON_M * n[r_idx]
-    blocked = geometry.occluded(p_rx, p_S[m_idx])
-    m_idx, r_idx = m_idx[~blocked], r_idx[~blocked]
     if len(m_idx) == 0:
-        return E.sum(axis=0)
+        return E
+    # One batched occlusion query for every visible (emitter, receiver) pair, started
+    # just off the receiver so that a receiver lying on a surface is not hidden by it.
+    blocked = geometry.occluded(p[r_idx] + SURFACE_EPSILON_M * n[r_idx], p_S[m_idx])
+    m_idx, r_idx = m_idx[~blocked], r_idx[~blocked]
     c = cos_psi[m_idx, r_idx]
     response = c if angular_response is None else np.asarray(angular_response(c), float)
+    contribution = response / d2[m_idx, r_idx]
     for j, emitter in enumerate(emitters):
         sel = m_idx == j
         if not sel.any():
             continue
         rx = r_idx[sel]
-        intensity = np.asarray(emitter.intensity_w_sr(u[j, rx]), float)
-        glass = glass_transmission(geometry.station, p_S[j], p[rx])
-        E[j, rx] = scale[j] * intensity * response[sel] * glass / d2[j, rx]
-    return E.sum(axis=0)
+        contribution[sel] *= (scale[j] * np.asarray(emitter.intensity_w_sr(u[j, rx]), float)
+                              * glass_transmission(geometry.station, p_S[j], p[rx]))
+    np.add.at(E, r_idx, contribution)
+    return E
