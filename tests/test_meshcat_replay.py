@@ -1,0 +1,189 @@
+"""A short landing-like run recorded into a self-contained HTML replay, rendered by
+headless Chromium and checked from the screenshot.
+
+The diagram is a stand-in for the real one: a free box "drone" thrown over a welded
+floor with a translucent pad, readings/tilt/phase from trajectory sources. Chromium is
+required (CI installs it); set AIRA_ALLOW_NO_CHROMIUM=1 to skip where it is missing.
+"""
+
+import base64
+import colorsys
+import os
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+from pydrake.geometry import Box, Meshcat
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
+from pydrake.multibody.tree import SpatialInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from aira_drake.scene import Emitter, Scene, Station
+from systems.visualization import PHASE_PALETTE, AddLandingVisualization, SaveHtmlReplay
+
+# Colours of the stand-in scene, picked far in hue from the phase colours in use
+# (blue 218 deg, orange 33 deg) and from each other.
+FLOOR_RGBA = np.array([0.35, 0.60, 0.35, 1.0])  # green, hue 120 deg
+PAD_RGBA = np.array([0.90, 0.85, 0.15, 0.5])  # translucent yellow glass, hue 56 deg
+DRONE_RGBA = np.array([0.90, 0.10, 0.90, 1.0])  # magenta, hue 300 deg
+PHASES = ["search", "descend", "landed"]
+PHASE_SWITCH_S = 0.5  # s, "search" -> "descend"
+DURATION_S = 1.0  # s
+MID_S = 0.3  # s, a replay time in "search" with the drone still in the air
+CHROMIUM_FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+]
+VIRTUAL_TIME_BUDGET_MS = 6000  # > the 1 s animation plus loading and WebGL drawing
+CHROMIUM_TIMEOUT_S = 180
+
+
+def normals_B(tilt_rad):
+    return np.array([[np.sin(tilt_rad), 0.0, np.cos(tilt_rad)], [0, 0, 1.0], [0, 0, 1.0]])
+
+
+def record_run(html_path):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=1e-3)
+    world = plant.world_body()
+    floor = (RigidTransform([0.0, 0.0, -0.05]), Box(4.0, 4.0, 0.1))
+    plant.RegisterVisualGeometry(world, *floor, "floor", FLOOR_RGBA)
+    plant.RegisterCollisionGeometry(world, *floor, "floor", CoulombFriction(0.5, 0.5))
+    plant.RegisterVisualGeometry(world, RigidTransform([0.0, 0.0, 0.098]),
+                                 Box(0.20, 0.25, 0.004), "pad", PAD_RGBA)
+    drone = plant.AddRigidBody("drone", SpatialInertia.SolidBoxWithMass(0.03, 0.1, 0.1, 0.03))
+    plant.RegisterVisualGeometry(drone, RigidTransform(), Box(0.1, 0.1, 0.03), "drone",
+                                 DRONE_RGBA)
+    plant.RegisterCollisionGeometry(drone, RigidTransform(), Box(0.1, 0.1, 0.03), "drone",
+                                    CoulombFriction(0.5, 0.5))
+    plant.Finalize()
+
+    readings = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+        [0.0, DURATION_S], [[0.2, 1.5], [1.0, 3.7], [3.7, 3.7]])))
+    tilt = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+        [0.0, DURATION_S], [[0.0, 0.8]])))
+    phase = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
+        [0.0, PHASE_SWITCH_S, DURATION_S], [[0.0, 1.0, 1.0]])))
+    meshcat = Meshcat()
+    AddLandingVisualization(
+        builder, meshcat, scene_graph=scene_graph, plant=plant, drone_body=drone,
+        scene=Scene(station=Station(), emitters=[Emitter()]),
+        photodiode_positions_B=[[0.04, 0, 0.016], [-0.04, 0, 0.016], [0, 0.04, 0.016]],
+        photodiode_normals_B_fn=normals_B, readings_port=readings.get_output_port(),
+        tilt_port=tilt.get_output_port(), phase_port=phase.get_output_port(),
+        phase_names=PHASES, camera_offset_W=(-0.5, -0.9, 0.55))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant.SetFreeBodyPose(plant_context, drone, RigidTransform([-0.5, 0.0, 0.6]))
+    plant.SetFreeBodySpatialVelocity(plant_context, drone,
+                                     SpatialVelocity(np.zeros(3), [0.6, 0.1, 0.0]))
+    meshcat.StartRecording(frames_per_second=30.0)
+    simulator.AdvanceTo(DURATION_S)
+    SaveHtmlReplay(meshcat, html_path)
+
+
+@pytest.fixture(scope="module")
+def replay_html(tmp_path_factory):
+    path = tmp_path_factory.mktemp("replay") / "landing_replay.html"
+    record_run(path)
+    return path
+
+
+def chromium_or_skip():
+    for candidate in (shutil.which("chromium"), "/usr/bin/chromium"):
+        if candidate and os.access(candidate, os.X_OK):
+            return candidate
+    reason = "headless Chromium not found (apt-get install chromium)"
+    if os.environ.get("AIRA_ALLOW_NO_CHROMIUM") == "1":
+        pytest.skip(reason + "; skipped because AIRA_ALLOW_NO_CHROMIUM=1")
+    pytest.fail(reason + "; set AIRA_ALLOW_NO_CHROMIUM=1 to skip this test")
+
+
+def screenshot(chromium, html_path, png_path, user_data_dir):
+    command = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={user_data_dir}",
+               f"--screenshot={png_path}", "--window-size=800,600",
+               f"--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}", html_path.as_uri()]
+    result = subprocess.run(command, capture_output=True, text=True,
+                            timeout=CHROMIUM_TIMEOUT_S)
+    if os.environ.get("AIRA_KEEP_SCREENSHOTS"):
+        shutil.copy(png_path, os.environ["AIRA_KEEP_SCREENSHOTS"] + "_" + png_path.name)
+    assert png_path.is_file(), f"no screenshot; rc={result.returncode}\n{result.stderr[-3000:]}"
+    return np.asarray(Image.open(png_path).convert("RGB"), float) / 255.0
+
+
+def hue_mask(image, rgba, hue_tol_deg=10.0, min_saturation=0.35, min_value=0.2):
+    """Pixels whose hue is within hue_tol_deg of the colour's, saturated and not dark."""
+    hsv = np.asarray(Image.fromarray((image * 255).astype(np.uint8)).convert("HSV"), float)
+    hue = hsv[..., 0] * 360.0 / 255.0
+    target = colorsys.rgb_to_hsv(*rgba[:3])[0] * 360.0
+    delta = np.abs((hue - target + 180.0) % 360.0 - 180.0)
+    return ((delta <= hue_tol_deg) & (hsv[..., 1] / 255 >= min_saturation)
+            & (hsv[..., 2] / 255 >= min_value))
+
+
+def with_seek(html_path, out_path, time_s):
+    """A copy of the replay that pauses the animation and jumps to time_s."""
+    html = html_path.read_text()
+    script = ("<script>setTimeout(function() { viewer.animator.pause(); "
+              f"viewer.animator.seek({time_s}); }}, 2500);</script>\n")
+    cut = html.rindex("</body>")
+    out_path.write_text(html[:cut] + script + html[cut:])
+    return out_path
+
+
+def test_replay_html_is_self_contained(replay_html):
+    html = replay_html.read_text()
+    # Nothing the browser would fetch from elsewhere: no script/link/img sources, CSS
+    # urls or imports; every literal fetch() is of an embedded data: URI.
+    assert not re.findall(r"<script\b[^>]*\bsrc\s*=", html, flags=re.I)
+    assert not re.findall(r"<(?:link|img|iframe)\b[^>]*\b(?:href|src)\s*=\s*[\"']?"
+                          r"(?:https?:)?//", html, flags=re.I)
+    assert not re.findall(r"(?:url\(|@import|import\s*\()\s*[\"']?(?:https?:)?//", html,
+                          flags=re.I)
+    fetched = re.findall(r"fetch\(\s*[\"']([^\"']*)[\"']", html)
+    assert fetched and all(url.startswith("data:") for url in fetched)
+    # The embedded messages hold the scene, the overlay and the recorded animation.
+    payload = b"".join(base64.b64decode(url.split(",", 1)[1]) for url in fetched)
+    for needle in (b"set_animation", b"/drake/visualizer", b"/aira/hud/phase/1",
+                   b"/aira/trajectory/00009", b"image/png"):
+        assert needle in payload, needle
+    assert b"/aira/trajectory/00010" not in payload  # 10 samples in 1 s at 0.1 s
+
+
+def test_replay_renders_the_run_in_headless_chromium(replay_html, tmp_path):
+    chromium = chromium_or_skip()
+    end = screenshot(chromium, replay_html, tmp_path / "end.png", tmp_path / "profile_end")
+    mid_html = with_seek(replay_html, tmp_path / "mid.html", MID_S)
+    mid = screenshot(chromium, mid_html, tmp_path / "mid.png", tmp_path / "profile_mid")
+
+    for image in (end, mid):
+        assert image.shape == (600, 800, 3)
+        assert image.mean(axis=-1).std() > 0.05  # not a blank page
+        floor = hue_mask(image, FLOOR_RGBA).mean()
+        assert 0.2 < floor < 0.95, floor
+        glass = PAD_RGBA[3] * PAD_RGBA[:3] + (1 - PAD_RGBA[3]) * FLOOR_RGBA[:3]
+        pad = hue_mask(image, glass, hue_tol_deg=8.0).mean()
+        assert 0.002 < pad < 0.05, pad
+
+    blue_mid, blue_end = (hue_mask(i, PHASE_PALETTE[0]).sum() for i in (mid, end))
+    orange_mid, orange_end = (hue_mask(i, PHASE_PALETTE[1], 6.0).sum() for i in (mid, end))
+    # "search" label and sphere at 0.3 s, "descend" ones at the end (the blue path flown
+    # during "search" stays in both).
+    assert blue_mid > blue_end + 1000, (blue_mid, blue_end)
+    assert orange_end > 1000 and orange_mid < 0.1 * orange_end, (orange_mid, orange_end)
+
+    # The drone (SceneGraph geometry, animated by the recording) is higher in the image
+    # at 0.3 s than after it has fallen onto the floor.
+    rows_mid, rows_end = (np.nonzero(hue_mask(i, DRONE_RGBA, 8.0))[0] for i in (mid, end))
+    assert len(rows_mid) > 100 and len(rows_end) > 100
+    assert rows_end.mean() > rows_mid.mean() + 15, (rows_mid.mean(), rows_end.mean())
