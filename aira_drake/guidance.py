@@ -1,0 +1,758 @@
+"""Photodiode guidance laws as pure functions: ArPD-N, SPD, MPD and AIRA.
+
+The law is a state machine. ``guidance_step`` takes the previous GuidanceState, the
+photodiode (PD) readings, the measured servo tilt and the drone's own estimate of
+itself, and returns a new state and a Command; it never changes its inputs, so a
+Drake LeafSystem can keep the state in an abstract discrete state and call it at a
+fixed rate (systems/guidance.py).
+
+Frames: body B (x forward, y left, z up, origin at the CoM); heading frame H
+(yaw-aligned, z up). The PD positions are used in H as if B were level (roll and
+pitch stay within a few degrees at these speeds). Velocities in a Command are in H.
+
+Phases (PHASES), in the order AIRA runs them (paper, "Proposed Motorized PD Approach"):
+
+- ``yaw_sweep``: hover and spin 360 deg, logging the single (motorized or fixed) PD
+  with the servo at ``sweep_tilt_rad``. The sweep is a virtual ArPD ("the drone can
+  create a virtual array by turning"): the first harmonic of the reading against the
+  PD's azimuth points to the light for any lobe symmetric about it.
+- ``face_max``: turn so that the PD faces the azimuth of the maximum.
+- ``tilt_sweep``: (motorized PD) sweep the tilt 0 -> 90 deg, then hold the tilt of the
+  maximum.
+- ``advance``: fly towards the light at constant altitude while raising the tilt with
+  the growth of the intensity (``tilt_rate_rad_s``). AIRA leaves for ``arpd`` when the
+  downward PDs catch up with the motorized one; any law re-sweeps when the intensity
+  stops growing (overshoot, heading error) or, for SPD/MPD, after each leg.
+- ``arpd``: centre over the light with the array of downward PDs (ArPD-N all along;
+  AIRA with all three, motorized at 90 deg), altitude held.
+- ``descend``: the readings are equal: descend, still centring gently; below the
+  altitude where the PDs saturate, commit.
+- ``landed``: within ``landed_altitude_m`` of the surface; keep pressing down (the plant
+  or the episode runner detects the rest). Terminal.
+- ``lost``: nothing above the noise floor after a full sweep (or, ArPD-N, for
+  ``lost_after_s``): hover in place. Terminal; the episode ends as lost.
+
+ArPD-N starts in ``arpd``; the others start in ``yaw_sweep``.
+
+SPD and MPD are the paper's single-PD baselines. In the paper a single PD "cannot
+accurately guide the drone to land during the last leg" (section "Line of Sight
+Evaluation": metrics for it are not reported) because of the drone's drift in the
+close regime. Here they step in legs and stop on a range estimate (see
+``_after_face_max`` and ``_after_tilt_sweep``) and then descend blind; in an ideal
+drift-free simulation they may still land close, which says nothing about hardware.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from aira_drake.rigs import Rig, horizontal_direction_B, validate_rig
+
+PHASES: tuple[str, ...] = ("yaw_sweep", "face_max", "tilt_sweep", "advance", "arpd",
+                           "descend", "landed", "lost")
+TERMINAL_PHASES: tuple[str, ...] = ("landed", "lost")
+
+HALF_PI = 0.5 * math.pi
+
+
+@dataclasses.dataclass
+class GuidanceParams:
+    """Tuning of the laws, for a palm-sized drone flying at about 1 m."""
+
+    # --- Motion ---------------------------------------------------------------
+    # m/s, advance speed: indoors, small drones fly 0.5-1 m/s; slow enough that the
+    # velocity loop (~0.3 s) overshoots by < 0.2 m when the law stops.
+    cruise_speed_m_s: float = 0.5
+    # rad/s, 4 s per turn: 100 samples per sweep at the 25 Hz guidance rate.
+    yaw_sweep_rate_rad_s: float = 0.5 * math.pi
+    yaw_rate_max_rad_s: float = 1.5  # rad/s, heading changes outside the sweep
+    yaw_gain_1_s: float = 3.0  # 1/s, heading hold: yaw rate = gain * heading error
+    # rad/s, 45 deg/s: 2 s per tilt sweep, one sample per 1.8 deg at 25 Hz; far below
+    # an SG90's ~10 rad/s so the servo follows the ramp.
+    tilt_sweep_rate_rad_s: float = math.radians(45.0)
+    # m/s, final descent: ~4 s from 1 m, within the paper's 7 s final legs.
+    descend_speed_m_s: float = 0.25
+    altitude_gain_1_s: float = 1.5  # 1/s, altitude hold: vz = gain * altitude error
+    vertical_speed_max_m_s: float = 0.4  # m/s, clip of the altitude-hold vz
+    # --- Sensing (OPT101 + ADC) ------------------------------------------------
+    dark_v: float = 7.5e-3  # V, OPT101 output with no light (datasheet: ~7.5 mV)
+    noise_rms_v: float = 300e-6  # V rms, OPT101 dark output noise (datasheet)
+    adc_lsb_v: float = 125e-6  # V, ADS1115 LSB at +/-4.096 V full scale
+    noise_floor_lsb: float = 3.0  # LSB: a signal must exceed this many LSB to count
+    saturation_v: float = 3.6  # V, just below the OPT101's ~3.7 V swing at 5 V supply
+    # s, EMA of the readings for the array laws: averages ~5 samples at 25 Hz while
+    # lagging the motion by only ~2 cm at 0.3 m/s.
+    reading_filter_tau_s: float = 0.1
+    # --- Sweeps ---------------------------------------------------------------
+    sweep_bins: int = 36  # yaw bins (10 deg) equalising the weight of each azimuth
+    sweep_tilt_rad: float = 0.0  # rad, servo during yaw sweeps: side-facing, longest range
+    tilt_tolerance_rad: float = math.radians(3.0)  # rad, servo "arrived"
+    heading_tolerance_rad: float = math.radians(3.0)  # rad, heading "arrived"
+    face_timeout_s: float = 5.0  # s, give up turning (keep going with the heading reached)
+    # rad, after a yaw sweep without contrast, light counts as "under the drone" only at
+    # tilts above this: at 60 deg off the horizon a side-facing PD still reads half.
+    overhead_min_tilt_rad: float = math.radians(60.0)
+    # --- Advance (single-PD phase of AIRA and MPD) ---------------------------
+    # E ~ 1/d^n along the approach: 2 for a PD aimed at a point source whose intensity
+    # does not change over the approach (the hint d(tilt)/dt = tan(tilt)/n d(lnE)/dt).
+    irradiance_distance_exponent: float = 2.0
+    # s, least-squares window for d(ln E)/dt: 25 samples at 25 Hz; the slope's noise
+    # falls as window^-1.5 while the lag grows only as window/2.
+    slope_window_s: float = 1.0
+    min_track_tilt_rad: float = math.radians(3.0)  # rad, tan(0) = 0 would freeze the tilt
+    # 1/s, AIRA: pull of the tilt towards the best tilt implied by the ratio of the
+    # downward PDs to the motorized one (best_tilt_from_ratio); 1/s corrects a tilt error
+    # in ~1 s, slower than the 25 Hz noise, faster than the ~3 deg/s the best tilt moves.
+    tilt_correction_gain_1_s: float = 1.0
+    # V above dark at which the downward PDs' ratio gets half weight (10 x the noise rms:
+    # the ratio is then good to a few percent).
+    ratio_half_weight_v: float = 3e-3
+    stall_drop_fraction: float = 0.1  # the window mean fell 10 % below its peak...
+    stall_sigma: float = 4.0  # ...and by more than this many standard errors of the mean
+    stall_time_s: float = 0.5  # s, for this long: stop and sweep again
+    advance_max_s: float = 30.0  # s, re-sweep at least this often (heading drift)
+    # Switch to the array when mean(downward) >= switch_ratio * motorized. For a point
+    # source and cosine PDs an aimed PD reads d/h times a downward one at the same
+    # place, so the paper's literal "exceeds" (ratio 1) only happens overhead in an
+    # ideal field; the downward PDs also sit 6 cm behind the motorized one (~10 % less
+    # light at r ~ h/2). 0.8 switches at a ground distance of ~0.5 h, inside the ArPD3
+    # range (h: height above the light).
+    switch_ratio: float = 0.8
+    switch_hold_s: float = 0.2  # s, the switch condition must hold this long
+    # --- Array (ArPD) ---------------------------------------------------------
+    # 1/s, centring gain on the displacement estimate; with a ~0.3 s velocity loop the
+    # closed loop is damped (zeta ~ 0.9) and settles in ~4 s.
+    arpd_gain: float = 0.8
+    arpd_speed_max_m_s: float = 0.3  # m/s, clip of the centring speed
+    # (m + 3) for an order-m Lambertian source seen by downward PDs: grad ln E =
+    # -(m + 3) r / d^2; the bulb is close to m = 1.
+    arpd_log_gradient_factor: float = 4.0
+    # m, the light below the surface the altimeter sees (scene: bulb 5 cm under the
+    # pad's top face).
+    source_depth_m: float = 0.05
+    # Relative spread (max - min) / mean of the array readings counted as "equal":
+    # ~0.24 r/h^2 for the 4 cm triangle, so 1 % is within ~4 cm at 1 m, 10 x the
+    # relative noise at 0.3 V.
+    equal_tolerance: float = 0.01
+    equal_hold_s: float = 0.3  # s, readings equal this long before descending
+    descend_centring_fraction: float = 0.5  # of arpd_gain while descending ("gently")
+    descend_exit_factor: float = 3.0  # spread > factor * tolerance: stop descending
+    # m, below this (or when any PD saturates, below ~0.3 m) the descent is committed.
+    commit_altitude_m: float = 0.35
+    landed_altitude_m: float = 0.05  # m, CoM above the surface: skids about to touch
+    lost_after_s: float = 2.0  # s, nothing above the noise floor this long
+    # --- Single-PD legs (SPD, MPD) ---------------------------------------------
+    single_pd_step_fraction: float = 0.8  # of the range estimate flown per leg
+    single_pd_max_step_m: float = 2.0  # m, longest leg between sweeps
+    single_pd_stop_radius_m: float = 0.08  # m, range estimate below which it descends
+    leg_approach_gain_1_s: float = 1.5  # 1/s, speed = gain * distance left on the leg
+
+    def noise_floor_v(self) -> float:
+        """V above dark (or contrast) below which a reading counts as noise."""
+        return self.noise_floor_lsb * self.adc_lsb_v
+
+
+@dataclasses.dataclass
+class Estimate:
+    """What the drone knows about itself (IMU, optical flow, altimeter)."""
+
+    altitude_m: float  # m, CoM above the surface below it (altimeter)
+    yaw_rad: float  # rad, heading of x_B about world z
+    v_H: np.ndarray  # (3,) m/s, velocity in H
+
+
+@dataclasses.dataclass
+class Command:
+    """Setpoints for the flight controller and the servo."""
+
+    v_H: np.ndarray  # (3,) m/s, velocity setpoint in H
+    yaw_rate_rad_s: float  # rad/s
+    tilt_rad: float  # rad, servo command (0 side-facing .. pi/2 downward)
+    phase: str  # one of PHASES
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepFit:
+    """c + a cos(x - angle) fitted to a sweep."""
+
+    angle_rad: float  # rad, where the fitted sinusoid peaks
+    amplitude_v: float  # V, a >= 0; 2a is the directional contrast
+    offset_v: float  # V, c (dark and ambient included)
+
+
+@dataclasses.dataclass
+class GuidanceState:
+    """Everything the law remembers; plain data, deep-copyable, never mutated."""
+
+    phase: str
+    phase_t0_s: float = math.nan  # s, when the phase was entered
+    history: tuple = ()  # ((phase, t_enter_s), ...)
+    substage: int = 0  # within a sweep: 0 servo moving to the start, 1 sweeping, 2 (tilt) to max
+    altitude_ref_m: float = math.nan  # m, altitude held outside the descent
+    filtered_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, EMA
+    yaw_prev_rad: float = math.nan  # rad, last yaw estimate
+    yaw_unwrapped_rad: float = math.nan  # rad, yaw without 2 pi jumps
+    yaw_target_rad: float = math.nan  # rad, heading to hold
+    sweep_start_rad: float = math.nan  # rad, unwrapped yaw where the yaw sweep started
+    sweep_x_rad: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # az / tilt
+    sweep_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, readings
+    tilt_cmd_rad: float = 0.0  # rad, servo command
+    best_tilt_rad: float = math.nan  # rad, from the last tilt sweep
+    range_est_m: float = math.nan  # m, single-PD range estimate
+    leg_goal_m: float = math.inf  # m, distance to fly in this advance leg
+    leg_travel_m: float = 0.0  # m, flown in this leg
+    window_t: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # s
+    window_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V above dark
+    peak_level_v: float = 0.0  # V, highest window mean in this leg
+    stall_since_s: float = math.nan  # s, timers: nan when not running
+    switch_since_s: float = math.nan
+    equal_since_s: float = math.nan
+    dim_since_s: float = math.nan
+    # The tilt sweep checks for light under the drone after a yaw sweep without contrast.
+    overhead_probe: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
+class _Obs:
+    """One step's inputs."""
+
+    v: np.ndarray  # (N,) V raw readings
+    tilt: float  # rad, measured servo tilt
+    est: Estimate
+    t: float  # s
+    dt: float  # s
+
+
+@dataclasses.dataclass(frozen=True)
+class _Roles:
+    """Which PD does what under the rig's law."""
+
+    law: str
+    single: int | None  # the PD the sweeps and the advance read
+    down: tuple  # fixed downward PDs
+    array: tuple  # PDs used as an array in arpd/descend
+    single_az_rad: float  # rad, azimuth in B of the single PD's outward direction
+    motorized: bool  # the single PD rides the servo
+
+
+def _roles(rig: Rig) -> _Roles:
+    n = len(rig.mounts)
+    if rig.law == "arpd":
+        return _Roles("arpd", None, tuple(range(n)), tuple(range(n)), 0.0, False)
+    single = next((i for i, m in enumerate(rig.mounts) if m.motorized), 0)
+    u = horizontal_direction_B(rig.mounts[single])
+    az = math.atan2(u[1], u[0])
+    down = tuple(i for i in range(n) if i != single) if rig.law == "aira" else ()
+    array = tuple(range(n)) if rig.law == "aira" else ()
+    return _Roles(rig.law, single, down, array, az, rig.mounts[single].motorized)
+
+
+# ----------------------------------------------------------------------------------
+# Pure helpers: sweep fits, slopes, the tilt law, the array direction.
+# ----------------------------------------------------------------------------------
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:
+    """Least-squares c + a cos(az - angle) over a yaw sweep, every azimuth bin weighted
+    equally (so a sweep that lingers somewhere does not bias it).
+
+    For any lobe symmetric about the light's azimuth the fitted angle is that azimuth;
+    it is the sweep's first Fourier harmonic, i.e. the ArPD vector sum of the virtual
+    array the turning PD traces.
+    """
+    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    v = np.asarray(values_v, float)
+    if az.size < 3:
+        return SweepFit(0.0, 0.0, float(v.mean()) if v.size else 0.0)
+    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
+    counts = np.bincount(bins, minlength=n_bins)
+    sw = 1.0 / np.sqrt(counts[bins])
+    A = np.column_stack([np.ones_like(az), np.cos(az), np.sin(az)])
+    (c, ca, sa), *_ = np.linalg.lstsq(A * sw[:, None], v * sw, rcond=None)
+    return SweepFit(math.atan2(sa, ca), math.hypot(ca, sa), float(c))
+
+
+def fit_tilt_sweep(tilt_rad, values_v, near_rad: float = math.radians(10.0)
+                   ) -> tuple[float, float]:
+    """(tilt of the maximum in [0, pi/2] rad, mean reading V within `near_rad` of it).
+
+    A cosine PD aimed off the light by psi reads ~cos(psi); in the vertical plane
+    towards the light psi = tilt - tilt*, so c + a cos(tilt) + b sin(tilt) fits the
+    sweep exactly and tilt* = atan2(b, a), using every sample instead of the noisy
+    argmax. Without a maximum in the range, the argmax of the samples is used. The
+    reading is a plain mean of the samples near the maximum: unlike the fitted peak it
+    has a known noise (rms / sqrt(count)), which the detection test relies on.
+    """
+    x = np.asarray(tilt_rad, float)
+    v = np.asarray(values_v, float)
+    if x.size == 0:
+        return 0.0, 0.0
+    best = None
+    if np.ptp(x) >= near_rad:
+        A = np.column_stack([np.ones_like(x), np.cos(x), np.sin(x)])
+        (_, a, b), *_ = np.linalg.lstsq(A, v, rcond=None)
+        if a > 0.0 or b > 0.0:
+            best = float(np.clip(math.atan2(b, a), 0.0, HALF_PI))
+    if best is None:
+        best = float(np.clip(x[int(np.argmax(v))], 0.0, HALF_PI))
+    near = np.abs(x - best) <= near_rad
+    return best, float(v[near].mean()) if np.any(near) else float(v.max())
+
+
+def window_slope(t_s, values) -> tuple[float, float]:
+    """(least-squares slope per s, mean) of a short series."""
+    t = np.asarray(t_s, float)
+    v = np.asarray(values, float)
+    if t.size < 3 or np.ptp(t) <= 0.0:
+        return 0.0, float(v.mean()) if v.size else 0.0
+    tc = t - t.mean()
+    return float(np.dot(tc, v - v.mean()) / np.dot(tc, tc)), float(v.mean())
+
+
+def tilt_rate_rad_s(tilt_rad: float, dlnE_dt_1_s: float, exponent: float = 2.0) -> float:
+    """d(tilt)/dt that keeps a PD aimed at a point source while E ~ 1/d^n grows.
+
+    Derivation: the best tilt is tilt = atan(h / r) for a height h above the light and a
+    ground distance r, d^2 = h^2 + r^2. At constant h, d(tilt)/dt = -h r'/d^2, and
+    d' = r r'/d, so d(tilt)/dt = -(h/r) d'/d = -tan(tilt) d'/d. With E ~ d^-n,
+    d(ln E)/dt = -n d'/d, hence d(tilt)/dt = tan(tilt)/n * d(ln E)/dt
+    (n = 2: the brief's 0.5 tan(tilt) d(ln E)/dt).
+    """
+    return math.tan(tilt_rad) * dlnE_dt_1_s / exponent
+
+
+def best_tilt_from_ratio(ratio: float, tilt_rad: float) -> float:
+    """Best tilt (rad) from ratio = downward reading / motorized reading (dark removed).
+
+    For cosine PDs and a point source at elevation e below the horizon, straight ahead,
+    a downward PD reads I sin(e) / d^2 and the motorized PD at tilt tau reads
+    I cos(tau - e) / d^2. Their ratio rho = sin(e) / cos(tau - e) gives
+    tan(e) = rho cos(tau) / (1 - rho sin(tau)), and the best tilt is e.
+    """
+    denominator = 1.0 - ratio * math.sin(tilt_rad)
+    if denominator <= 0.0:
+        return HALF_PI
+    return float(np.clip(math.atan2(ratio * math.cos(tilt_rad), denominator), 0.0, HALF_PI))
+
+
+def _array_offsets_H(rig: Rig, indices) -> np.ndarray:
+    """(k, 2) m, horizontal PD positions relative to the centroid of `indices`."""
+    p = np.array([rig.mounts[i].p_BP[:2] for i in indices], float)
+    return p - p.mean(axis=0)
+
+
+def arpd_direction_H(rig: Rig, readings_v, dark_v: float) -> np.ndarray:
+    """(3,) sum_i (reading_i - dark) r_i, r_i the horizontal PD positions in H.
+
+    The paper's ArPD vector ("treat the location of each PD as vectors ... scale each
+    vector [by the intensity] before summing"). r_i are taken about the PDs' centroid,
+    which is the CoM for every make_rig rig, so the dark level (and any ambient DC)
+    cancels and the vector is proportional to the intensity gradient.
+    """
+    v = np.asarray(readings_v, float)
+    r = _array_offsets_H(rig, range(len(rig.mounts)))
+    out = np.zeros(3)
+    out[:2] = (v - dark_v) @ r
+    return out
+
+
+def arpd_gradient_H(rig: Rig, readings_v, indices=None) -> np.ndarray:
+    """(2,) V/m, least-squares gradient of the readings over the PD positions in H.
+
+    For N >= 3 PDs evenly on a circle of radius R it is 2 / (N R^2) times
+    arpd_direction_H. Two PDs only see the gradient along the line joining them.
+    """
+    idx = tuple(range(len(rig.mounts))) if indices is None else tuple(indices)
+    v = np.asarray(readings_v, float)[list(idx)]
+    r = _array_offsets_H(rig, idx)
+    grad, *_ = np.linalg.lstsq(r, v - v.mean(), rcond=None)
+    return grad
+
+
+def arpd_velocity_H(rig: Rig, params: GuidanceParams, readings_v, altitude_m: float,
+                    indices=None, gain_scale: float = 1.0) -> np.ndarray:
+    """(2,) m/s centring velocity in H from the array readings.
+
+    grad ln E = -(m + 3) r / d^2 for downward PDs under an order-m Lambertian source,
+    so the displacement to the light is about grad(V)/(V - dark) * h^2 / (m + 3)
+    (h = altitude + source depth): the speed falls as the readings become equal, and
+    the loop gain does not change with the height.
+    """
+    idx = tuple(range(len(rig.mounts))) if indices is None else tuple(indices)
+    v = np.asarray(readings_v, float)[list(idx)]
+    level = float(v.mean()) - params.dark_v
+    if level < params.noise_floor_v():
+        return np.zeros(2)
+    g_rel = arpd_gradient_H(rig, readings_v, idx) / level
+    h = max(altitude_m + params.source_depth_m, 0.0)
+    velocity = gain_scale * params.arpd_gain * g_rel * h * h / params.arpd_log_gradient_factor
+    speed = float(np.linalg.norm(velocity))
+    if speed > params.arpd_speed_max_m_s:
+        velocity *= params.arpd_speed_max_m_s / speed
+    return velocity
+
+
+def relative_spread(values_v, dark_v: float) -> float:
+    """(max - min) / (mean - dark) of array readings; inf without light."""
+    v = np.asarray(values_v, float)
+    level = float(v.mean()) - dark_v
+    if level <= 0.0:
+        return math.inf
+    return float(v.max() - v.min()) / level
+
+
+# ----------------------------------------------------------------------------------
+# State machine.
+# ----------------------------------------------------------------------------------
+
+
+def initial_guidance_state(rig: Rig, params: GuidanceParams) -> GuidanceState:
+    """The state before the first step: ArPD-N starts centring, the others sweeping."""
+    validate_rig(rig)
+    if params.sweep_bins < 3:
+        raise ValueError(f"sweep_bins must be >= 3, got {params.sweep_bins}")
+    return GuidanceState(phase="arpd" if rig.law == "arpd" else "yaw_sweep",
+                         tilt_cmd_rad=params.sweep_tilt_rad)
+
+
+def _enter(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceState:
+    """The state at the start of `phase`: phase-local memory cleared."""
+    assert phase in PHASES, phase
+    cleared = dict(
+        substage=0, sweep_x_rad=np.zeros(0), sweep_v=np.zeros(0), sweep_start_rad=math.nan,
+        leg_goal_m=math.inf, leg_travel_m=0.0, window_t=np.zeros(0), window_v=np.zeros(0), peak_level_v=0.0,
+        stall_since_s=math.nan, switch_since_s=math.nan, equal_since_s=math.nan,
+        dim_since_s=math.nan, overhead_probe=False)
+    cleared.update(changes)
+    return dataclasses.replace(state, phase=phase, phase_t0_s=t,
+                               history=state.history + ((phase, t),), **cleared)
+
+
+def _timer(since: float, condition: bool, t: float) -> float:
+    """Start time of a condition that holds now, nan when it does not."""
+    if not condition:
+        return math.nan
+    return t if math.isnan(since) else since
+
+
+def _held(since: float, t: float, duration: float) -> bool:
+    return not math.isnan(since) and t - since >= duration - 1e-9
+
+
+def _observe(state: GuidanceState, params: GuidanceParams, obs: _Obs) -> GuidanceState:
+    """Updates what every phase needs: filters, unwrapped yaw, first-step memory."""
+    if math.isnan(state.altitude_ref_m):
+        return dataclasses.replace(
+            state, phase_t0_s=obs.t, history=((state.phase, obs.t),),
+            altitude_ref_m=obs.est.altitude_m, filtered_v=obs.v.copy(),
+            yaw_prev_rad=obs.est.yaw_rad, yaw_unwrapped_rad=obs.est.yaw_rad,
+            yaw_target_rad=obs.est.yaw_rad)
+    alpha = 1.0 - math.exp(-obs.dt / params.reading_filter_tau_s)
+    return dataclasses.replace(
+        state, filtered_v=state.filtered_v + alpha * (obs.v - state.filtered_v),
+        yaw_prev_rad=obs.est.yaw_rad,
+        yaw_unwrapped_rad=state.yaw_unwrapped_rad
+        + wrap_angle(obs.est.yaw_rad - state.yaw_prev_rad))
+
+
+def _height_above_light_m(params: GuidanceParams, obs: _Obs) -> float:
+    return max(obs.est.altitude_m + params.source_depth_m, 1e-3)
+
+
+def _command(params, state, obs, v_xy=(0.0, 0.0), vz=None, yaw_rate=None, tilt=None):
+    """A Command; defaults: hover, hold the altitude, the heading and the tilt."""
+    if vz is None:
+        vz = float(np.clip(params.altitude_gain_1_s
+                           * (state.altitude_ref_m - obs.est.altitude_m),
+                           -params.vertical_speed_max_m_s, params.vertical_speed_max_m_s))
+    if yaw_rate is None:
+        yaw_rate = _heading_hold_rate(params, state.yaw_target_rad, obs.est.yaw_rad)
+    return Command(v_H=np.array([v_xy[0], v_xy[1], vz], float), yaw_rate_rad_s=float(yaw_rate),
+                   tilt_rad=float(state.tilt_cmd_rad if tilt is None else tilt),
+                   phase=state.phase)
+
+
+def _heading_hold_rate(params: GuidanceParams, target: float, yaw: float) -> float:
+    if math.isnan(target):
+        return 0.0
+    return float(np.clip(params.yaw_gain_1_s * wrap_angle(target - yaw),
+                         -params.yaw_rate_max_rad_s, params.yaw_rate_max_rad_s))
+
+
+# --- yaw_sweep ------------------------------------------------------------------
+
+
+def _step_yaw_sweep(rig, params, roles, s, obs):
+    if s.substage == 0:
+        if roles.motorized and abs(obs.tilt - params.sweep_tilt_rad) > params.tilt_tolerance_rad:
+            return s, _command(params, s, obs, yaw_rate=0.0, tilt=params.sweep_tilt_rad)
+        s = dataclasses.replace(s, substage=1, sweep_start_rad=s.yaw_unwrapped_rad)
+    s = dataclasses.replace(
+        s, sweep_x_rad=np.append(s.sweep_x_rad, s.yaw_unwrapped_rad + roles.single_az_rad),
+        sweep_v=np.append(s.sweep_v, obs.v[roles.single]))
+    if abs(s.yaw_unwrapped_rad - s.sweep_start_rad) >= 2.0 * math.pi:
+        s = _after_yaw_sweep(params, roles, s, obs)
+        return s, _command(params, s, obs, yaw_rate=0.0)
+    return s, _command(params, s, obs, yaw_rate=params.yaw_sweep_rate_rad_s,
+                       tilt=params.sweep_tilt_rad)
+
+
+def _after_yaw_sweep(params, roles, s, obs):
+    """face_max when the sweep shows direction. Otherwise the light may be under the
+    drone (a side-facing PD does not see it there): a motorized PD sweeps its tilt,
+    which ends in lost if that shows nothing either; the 45 deg SPD descends if it
+    reads light, else lost."""
+    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, params.sweep_bins)
+    floor = params.noise_floor_v()
+    if 2.0 * fit.amplitude_v >= floor:
+        level = max(fit.offset_v - params.dark_v, floor)
+        return _enter(s, "face_max", obs.t,
+                      yaw_target_rad=wrap_angle(fit.angle_rad - roles.single_az_rad),
+                      range_est_m=fit.amplitude_v / level * _height_above_light_m(params, obs))
+    if roles.motorized:  # maybe the light is under the drone: the tilt sweep decides
+        return _enter(s, "tilt_sweep", obs.t, yaw_target_rad=obs.est.yaw_rad,
+                      overhead_probe=True)
+    if fit.offset_v - params.dark_v >= floor:  # SPD: bright, no direction: overhead
+        return _enter(s, "descend", obs.t)
+    return _enter(s, "lost", obs.t)
+
+
+# --- face_max -------------------------------------------------------------------
+
+
+def _step_face_max(rig, params, roles, s, obs):
+    error = wrap_angle(s.yaw_target_rad - obs.est.yaw_rad)
+    if (abs(error) <= params.heading_tolerance_rad
+            or obs.t - s.phase_t0_s >= params.face_timeout_s):
+        s = _after_face_max(params, roles, s, obs)
+        return s, _command(params, s, obs)
+    return s, _command(params, s, obs, tilt=params.sweep_tilt_rad)
+
+
+def _after_face_max(params, roles, s, obs):
+    """Motorized: sweep the tilt. SPD: a leg towards the light, or descend when the
+    sweep's relative contrast (= r/h for the 45 deg PD) says it is overhead."""
+    if roles.motorized:
+        return _enter(s, "tilt_sweep", obs.t)
+    return _single_pd_leg(params, s, obs)
+
+
+def _single_pd_leg(params, s, obs):
+    if s.range_est_m < params.single_pd_stop_radius_m:
+        return _enter(s, "descend", obs.t)
+    goal = min(params.single_pd_step_fraction * s.range_est_m, params.single_pd_max_step_m)
+    return _enter(s, "advance", obs.t, leg_goal_m=goal)
+
+
+# --- tilt_sweep -----------------------------------------------------------------
+
+
+def _step_tilt_sweep(rig, params, roles, s, obs):
+    if s.substage == 0:  # servo to the start of the sweep
+        if obs.tilt > params.tilt_tolerance_rad:
+            return s, _command(params, s, obs, tilt=0.0)
+        s = dataclasses.replace(s, substage=1, tilt_cmd_rad=0.0)
+    if s.substage == 1:  # ramp up, logging
+        s = dataclasses.replace(
+            s, sweep_x_rad=np.append(s.sweep_x_rad, obs.tilt),
+            sweep_v=np.append(s.sweep_v, obs.v[roles.single]),
+            tilt_cmd_rad=min(s.tilt_cmd_rad + params.tilt_sweep_rate_rad_s * obs.dt, HALF_PI))
+        if s.tilt_cmd_rad >= HALF_PI and obs.tilt >= HALF_PI - params.tilt_tolerance_rad:
+            best, peak = fit_tilt_sweep(s.sweep_x_rad, s.sweep_v)
+            if _tilt_sweep_found_nothing(params, s, best, peak):
+                s = _enter(s, "lost", obs.t)
+                return s, _command(params, s, obs)
+            s = dataclasses.replace(s, substage=2, best_tilt_rad=best, tilt_cmd_rad=best)
+        return s, _command(params, s, obs)
+    if abs(obs.tilt - s.best_tilt_rad) <= params.tilt_tolerance_rad:  # holding the max
+        s = _after_tilt_sweep(params, roles, s, obs)
+    return s, _command(params, s, obs)
+
+
+def _tilt_sweep_found_nothing(params, s, best: float, peak_v: float) -> bool:
+    """No light near the best tilt; or, probing for light under the drone, light that
+    is not under it (a light ahead would have shown in the yaw sweep)."""
+    if peak_v - params.dark_v < params.noise_floor_v():
+        return True
+    return s.overhead_probe and best < params.overhead_min_tilt_rad
+
+
+def _after_tilt_sweep(params, roles, s, obs):
+    """AIRA: advance. MPD: a leg of the range the tilt implies (r = h / tan(tilt)),
+    or descend when that range is below the stop radius."""
+    if roles.law == "aira":
+        return _enter(s, "advance", obs.t)
+    h = _height_above_light_m(params, obs)
+    tan_best = math.tan(min(s.best_tilt_rad, HALF_PI - 1e-6))
+    s = dataclasses.replace(s, range_est_m=h / max(tan_best, 1e-6))
+    return _single_pd_leg(params, s, obs)
+
+
+# --- advance --------------------------------------------------------------------
+
+
+def _switch_to_array(params, roles, s) -> bool:
+    """AIRA: the downward PDs read at least switch_ratio times the motorized one."""
+    if roles.law != "aira":
+        return False
+    f = s.filtered_v - params.dark_v
+    single = f[roles.single]
+    down = float(np.mean(f[list(roles.down)]))
+    return down >= params.noise_floor_v() and down >= params.switch_ratio * single
+
+
+def _step_advance(rig, params, roles, s, obs):
+    t, dt = obs.t, obs.dt
+    keep = s.window_t > t - params.slope_window_s
+    window_t = np.append(s.window_t[keep], t)
+    window_v = np.append(s.window_v[keep], obs.v[roles.single] - params.dark_v)
+    slope, mean = window_slope(window_t, window_v)
+    floor = params.noise_floor_v()
+    tilt_cmd = s.tilt_cmd_rad
+    if roles.motorized:
+        rate = _tilt_tracking_rate(params, roles, s, obs, slope / mean if mean >= floor else 0.0)
+        tilt_cmd = float(np.clip(tilt_cmd + rate * dt, 0.0, HALF_PI))
+    full = t - s.phase_t0_s >= params.slope_window_s
+    peak = max(s.peak_level_v, mean) if full else s.peak_level_v
+    drop = max(params.stall_drop_fraction * peak,
+               params.stall_sigma * params.noise_rms_v / math.sqrt(window_v.size))
+    s = dataclasses.replace(
+        s, window_t=window_t, window_v=window_v, tilt_cmd_rad=tilt_cmd, peak_level_v=peak,
+        leg_travel_m=s.leg_travel_m + float(np.linalg.norm(obs.est.v_H[:2])) * dt,
+        stall_since_s=_timer(s.stall_since_s, full and mean < peak - drop, t),
+        switch_since_s=_timer(s.switch_since_s, _switch_to_array(params, roles, s), t),
+        dim_since_s=_timer(s.dim_since_s, full and mean < floor, t))
+    nxt = _advance_transition(params, roles, s, obs)
+    if nxt is not None:
+        return nxt, _command(params, nxt, obs)
+    speed = params.cruise_speed_m_s
+    if math.isfinite(s.leg_goal_m):
+        speed = min(speed, max(params.leg_approach_gain_1_s * (s.leg_goal_m - s.leg_travel_m),
+                               0.05))
+    c, sn = math.cos(roles.single_az_rad), math.sin(roles.single_az_rad)
+    return s, _command(params, s, obs, v_xy=(speed * c, speed * sn))
+
+
+def _tilt_tracking_rate(params, roles, s, obs, dlnE_dt: float) -> float:
+    """rad/s: the paper's feed-forward, tilt raised with the growth of the intensity,
+    plus (AIRA) a pull towards the best tilt seen by the downward PDs.
+
+    The feed-forward alone keeps sin(tilt) / sin(best tilt) constant (it integrates to
+    sin(tilt) ~ E^(1/n)), so an error of the tilt sweep, large when the light is far and
+    faint, never decays; the downward PDs rise above the noise within a few metres and
+    then fix it.
+    """
+    rate = tilt_rate_rad_s(max(s.tilt_cmd_rad, params.min_track_tilt_rad), dlnE_dt,
+                           params.irradiance_distance_exponent)
+    if roles.down:
+        f = s.filtered_v - params.dark_v
+        down, single = float(np.mean(f[list(roles.down)])), float(f[roles.single])
+        if down >= params.noise_floor_v() and single >= params.noise_floor_v():
+            best = best_tilt_from_ratio(down / single, obs.tilt)
+            weight = down**2 / (down**2 + params.ratio_half_weight_v**2)
+            rate += weight * params.tilt_correction_gain_1_s * (best - obs.tilt)
+    return float(np.clip(rate, -params.tilt_sweep_rate_rad_s, params.tilt_sweep_rate_rad_s))
+
+
+def _advance_transition(params, roles, s, obs):
+    """The next phase when the advance ends, else None."""
+    t = obs.t
+    if _held(s.switch_since_s, t, params.switch_hold_s):
+        return _enter(s, "arpd", t, yaw_target_rad=obs.est.yaw_rad, tilt_cmd_rad=HALF_PI)
+    if (_held(s.stall_since_s, t, params.stall_time_s)
+            or s.leg_travel_m >= s.leg_goal_m
+            or t - s.phase_t0_s >= params.advance_max_s
+            or _held(s.dim_since_s, t, params.lost_after_s)):
+        return _enter(s, "yaw_sweep", t, tilt_cmd_rad=params.sweep_tilt_rad)
+    return None
+
+
+# --- arpd and descend -----------------------------------------------------------
+
+
+def _array_ready(params, roles, obs) -> bool:
+    """The motorized PD of AIRA must face down before it joins the array."""
+    return roles.law != "aira" or obs.tilt >= HALF_PI - params.tilt_tolerance_rad
+
+
+def _step_arpd(rig, params, roles, s, obs):
+    t = obs.t
+    if not _array_ready(params, roles, obs):
+        return s, _command(params, s, obs, tilt=HALF_PI)
+    f = s.filtered_v[list(roles.array)]
+    level = float(f.mean()) - params.dark_v
+    s = dataclasses.replace(
+        s, tilt_cmd_rad=HALF_PI,
+        dim_since_s=_timer(s.dim_since_s, level < params.noise_floor_v(), t),
+        equal_since_s=_timer(s.equal_since_s,
+                             relative_spread(f, params.dark_v) <= params.equal_tolerance, t))
+    if _held(s.dim_since_s, t, params.lost_after_s):
+        s = (_enter(s, "yaw_sweep", t, tilt_cmd_rad=params.sweep_tilt_rad)
+             if roles.law == "aira" else _enter(s, "lost", t))
+        return s, _command(params, s, obs)
+    if _held(s.equal_since_s, t, params.equal_hold_s):
+        s = _enter(s, "descend", t)
+        return s, _command(params, s, obs, vz=-params.descend_speed_m_s)
+    v_xy = arpd_velocity_H(rig, params, s.filtered_v, obs.est.altitude_m, roles.array)
+    return s, _command(params, s, obs, v_xy=v_xy)
+
+
+def _step_descend(rig, params, roles, s, obs):
+    t = obs.t
+    if obs.est.altitude_m <= params.landed_altitude_m:
+        s = _enter(s, "landed", t)
+        return s, _command(params, s, obs, vz=-params.descend_speed_m_s)
+    v_xy = np.zeros(2)
+    if roles.array and _array_ready(params, roles, obs):
+        f = s.filtered_v[list(roles.array)]
+        committed = (obs.est.altitude_m <= params.commit_altitude_m
+                     or bool(np.any(obs.v[list(roles.array)] >= params.saturation_v)))
+        spread = relative_spread(f, params.dark_v)
+        if not committed and spread > params.descend_exit_factor * params.equal_tolerance:
+            s = _enter(s, "arpd", t, altitude_ref_m=obs.est.altitude_m)
+            return s, _command(params, s, obs)
+        v_xy = arpd_velocity_H(rig, params, s.filtered_v, obs.est.altitude_m, roles.array,
+                               gain_scale=params.descend_centring_fraction)
+    return s, _command(params, s, obs, v_xy=v_xy, vz=-params.descend_speed_m_s)
+
+
+# --- terminal -------------------------------------------------------------------
+
+
+def _step_landed(rig, params, roles, s, obs):
+    return s, _command(params, s, obs, vz=-params.descend_speed_m_s, yaw_rate=0.0)
+
+
+def _step_lost(rig, params, roles, s, obs):
+    return s, _command(params, s, obs, yaw_rate=0.0)
+
+
+_STEPS = {"yaw_sweep": _step_yaw_sweep, "face_max": _step_face_max,
+          "tilt_sweep": _step_tilt_sweep, "advance": _step_advance, "arpd": _step_arpd,
+          "descend": _step_descend, "landed": _step_landed, "lost": _step_lost}
+assert set(_STEPS) == set(PHASES)
+
+
+def guidance_step(rig: Rig, params: GuidanceParams, state: GuidanceState,
+                  readings_v: np.ndarray, tilt_measured_rad: float, estimate: Estimate,
+                  t: float, dt: float) -> tuple[GuidanceState, Command]:
+    """One update of the law: (new state, command). Does not modify its arguments.
+
+    readings_v: (N,) V, one per rig mount, as the OPT101 + ADC output them (dark
+    offset, noise and quantisation included). tilt_measured_rad: servo tilt. t, dt: s.
+    """
+    readings = np.asarray(readings_v, float).reshape(-1)
+    if readings.size != len(rig.mounts):
+        raise ValueError(f"rig '{rig.name}' has {len(rig.mounts)} photodiodes, got "
+                         f"{readings.size} readings")
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0 s, got {dt}")
+    obs = _Obs(readings, float(tilt_measured_rad), estimate, float(t), float(dt))
+    s = _observe(state, params, obs)
+    return _STEPS[s.phase](rig, params, _roles(rig), s, obs)
