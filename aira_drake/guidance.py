@@ -34,6 +34,13 @@ Phases (PHASES), in the order AIRA runs them (paper, "Proposed Motorized PD Appr
 
 ArPD-N starts in ``arpd``; the others start in ``yaw_sweep``.
 
+Levels: the paper's method "relies on light gradients or changes, rather than absolute
+intensities" (section "Landing Station and Light Field Generation"). Detection uses the
+contrast of a sweep, never an absolute level; every level and ratio (switch rule,
+equal readings, centring speed) is taken above ``GuidanceState.background_v``, which
+each side-facing yaw sweep measures where the PD faces away from the light
+(``sweep_background_v``); it starts at the OPT101 dark output.
+
 SPD and MPD are the paper's single-PD baselines. In the paper a single PD "cannot
 accurately guide the drone to land during the last leg" (section "Line of Sight
 Evaluation": metrics for it are not reported) because of the drone's drift in the
@@ -198,6 +205,9 @@ class GuidanceState:
     sweep_x_rad: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # az / tilt
     sweep_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, readings
     tilt_cmd_rad: float = 0.0  # rad, servo command
+    # V, reading without the light's direct path (dark + ambient + diffuse), the zero of
+    # every level and ratio; from the back half of side-facing yaw sweeps, else dark_v.
+    background_v: float = math.nan
     best_tilt_rad: float = math.nan  # rad, from the last tilt sweep
     range_est_m: float = math.nan  # m, single-PD range estimate
     leg_goal_m: float = math.inf  # m, distance to fly in this advance leg
@@ -276,6 +286,24 @@ def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:
     A = np.column_stack([np.ones_like(az), np.cos(az), np.sin(az)])
     (c, ca, sa), *_ = np.linalg.lstsq(A * sw[:, None], v * sw, rcond=None)
     return SweepFit(math.atan2(sa, ca), math.hypot(ca, sa), float(c))
+
+
+def sweep_background_v(azimuth_rad, values_v, n_bins: int = 36,
+                       quantile: float = 0.25) -> float:
+    """V, the level of a side-facing yaw sweep where it faces away from the light.
+
+    A side-facing (tilt 0) PD turned away from a light below the horizon has it behind
+    its plane (cos psi < 0) for half the turn, so that half reads only dark, ambient and
+    diffuse light. The lower quartile of the azimuth-bin means lies in that half and,
+    unlike the minimum, is not pulled down by the noise.
+    """
+    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    v = np.asarray(values_v, float)
+    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
+    counts = np.bincount(bins, minlength=n_bins)
+    sums = np.bincount(bins, weights=v, minlength=n_bins)
+    means = sums[counts > 0] / counts[counts > 0]
+    return float(np.quantile(means, quantile))
 
 
 def fit_tilt_sweep(tilt_rad, values_v, near_rad: float = math.radians(10.0)
@@ -376,17 +404,20 @@ def arpd_gradient_H(rig: Rig, readings_v, indices=None) -> np.ndarray:
 
 
 def arpd_velocity_H(rig: Rig, params: GuidanceParams, readings_v, altitude_m: float,
-                    indices=None, gain_scale: float = 1.0) -> np.ndarray:
+                    indices=None, gain_scale: float = 1.0,
+                    background_v: float | None = None) -> np.ndarray:
     """(2,) m/s centring velocity in H from the array readings.
 
     grad ln E = -(m + 3) r / d^2 for downward PDs under an order-m Lambertian source,
     so the displacement to the light is about grad(V)/(V - dark) * h^2 / (m + 3)
     (h = altitude + source depth): the speed falls as the readings become equal, and
-    the loop gain does not change with the height.
+    the loop gain does not change with the height. The level is taken above
+    `background_v` (default: params.dark_v).
     """
     idx = tuple(range(len(rig.mounts))) if indices is None else tuple(indices)
     v = np.asarray(readings_v, float)[list(idx)]
-    level = float(v.mean()) - params.dark_v
+    zero = params.dark_v if background_v is None else background_v
+    level = float(v.mean()) - zero
     if level < params.noise_floor_v():
         return np.zeros(2)
     g_rel = arpd_gradient_H(rig, readings_v, idx) / level
@@ -418,7 +449,7 @@ def initial_guidance_state(rig: Rig, params: GuidanceParams) -> GuidanceState:
     if params.sweep_bins < 3:
         raise ValueError(f"sweep_bins must be >= 3, got {params.sweep_bins}")
     return GuidanceState(phase="arpd" if rig.law == "arpd" else "yaw_sweep",
-                         tilt_cmd_rad=params.sweep_tilt_rad)
+                         tilt_cmd_rad=params.sweep_tilt_rad, background_v=params.dark_v)
 
 
 def _enter(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceState:
@@ -510,6 +541,9 @@ def _after_yaw_sweep(params, roles, s, obs):
     reads light, else lost."""
     fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, params.sweep_bins)
     floor = params.noise_floor_v()
+    if roles.motorized and params.sweep_tilt_rad <= params.tilt_tolerance_rad:
+        background = sweep_background_v(s.sweep_x_rad, s.sweep_v, params.sweep_bins)
+        s = dataclasses.replace(s, background_v=max(background, params.dark_v))
     if 2.0 * fit.amplitude_v >= floor:
         level = max(fit.offset_v - params.dark_v, floor)
         return _enter(s, "face_max", obs.t,
@@ -578,7 +612,7 @@ def _step_tilt_sweep(rig, params, roles, s, obs):
 def _tilt_sweep_found_nothing(params, s, best: float, peak_v: float) -> bool:
     """No light near the best tilt; or, probing for light under the drone, light that
     is not under it (a light ahead would have shown in the yaw sweep)."""
-    if peak_v - params.dark_v < params.noise_floor_v():
+    if peak_v - s.background_v < params.noise_floor_v():
         return True
     return s.overhead_probe and best < params.overhead_min_tilt_rad
 
@@ -601,7 +635,7 @@ def _switch_to_array(params, roles, s) -> bool:
     """AIRA: the downward PDs read at least switch_ratio times the motorized one."""
     if roles.law != "aira":
         return False
-    f = s.filtered_v - params.dark_v
+    f = s.filtered_v - s.background_v
     single = f[roles.single]
     down = float(np.mean(f[list(roles.down)]))
     return down >= params.noise_floor_v() and down >= params.switch_ratio * single
@@ -611,7 +645,7 @@ def _step_advance(rig, params, roles, s, obs):
     t, dt = obs.t, obs.dt
     keep = s.window_t > t - params.slope_window_s
     window_t = np.append(s.window_t[keep], t)
-    window_v = np.append(s.window_v[keep], obs.v[roles.single] - params.dark_v)
+    window_v = np.append(s.window_v[keep], obs.v[roles.single] - s.background_v)
     slope, mean = window_slope(window_t, window_v)
     floor = params.noise_floor_v()
     tilt_cmd = s.tilt_cmd_rad
@@ -651,7 +685,7 @@ def _tilt_tracking_rate(params, roles, s, obs, dlnE_dt: float) -> float:
     rate = tilt_rate_rad_s(max(s.tilt_cmd_rad, params.min_track_tilt_rad), dlnE_dt,
                            params.irradiance_distance_exponent)
     if roles.down:
-        f = s.filtered_v - params.dark_v
+        f = s.filtered_v - s.background_v
         down, single = float(np.mean(f[list(roles.down)])), float(f[roles.single])
         if down >= params.noise_floor_v() and single >= params.noise_floor_v():
             best = best_tilt_from_ratio(down / single, obs.tilt)
@@ -686,12 +720,13 @@ def _step_arpd(rig, params, roles, s, obs):
     if not _array_ready(params, roles, obs):
         return s, _command(params, s, obs, tilt=HALF_PI)
     f = s.filtered_v[list(roles.array)]
-    level = float(f.mean()) - params.dark_v
+    level = float(f.mean()) - s.background_v
     s = dataclasses.replace(
         s, tilt_cmd_rad=HALF_PI,
         dim_since_s=_timer(s.dim_since_s, level < params.noise_floor_v(), t),
         equal_since_s=_timer(s.equal_since_s,
-                             relative_spread(f, params.dark_v) <= params.equal_tolerance, t))
+                             relative_spread(f, s.background_v) <= params.equal_tolerance,
+                             t))
     if _held(s.dim_since_s, t, params.lost_after_s):
         s = (_enter(s, "yaw_sweep", t, tilt_cmd_rad=params.sweep_tilt_rad)
              if roles.law == "aira" else _enter(s, "lost", t))
@@ -699,7 +734,8 @@ def _step_arpd(rig, params, roles, s, obs):
     if _held(s.equal_since_s, t, params.equal_hold_s):
         s = _enter(s, "descend", t)
         return s, _command(params, s, obs, vz=-params.descend_speed_m_s)
-    v_xy = arpd_velocity_H(rig, params, s.filtered_v, obs.est.altitude_m, roles.array)
+    v_xy = arpd_velocity_H(rig, params, s.filtered_v, obs.est.altitude_m, roles.array,
+                           background_v=s.background_v)
     return s, _command(params, s, obs, v_xy=v_xy)
 
 
@@ -713,12 +749,13 @@ def _step_descend(rig, params, roles, s, obs):
         f = s.filtered_v[list(roles.array)]
         committed = (obs.est.altitude_m <= params.commit_altitude_m
                      or bool(np.any(obs.v[list(roles.array)] >= params.saturation_v)))
-        spread = relative_spread(f, params.dark_v)
+        spread = relative_spread(f, s.background_v)
         if not committed and spread > params.descend_exit_factor * params.equal_tolerance:
             s = _enter(s, "arpd", t, altitude_ref_m=obs.est.altitude_m)
             return s, _command(params, s, obs)
         v_xy = arpd_velocity_H(rig, params, s.filtered_v, obs.est.altitude_m, roles.array,
-                               gain_scale=params.descend_centring_fraction)
+                               gain_scale=params.descend_centring_fraction,
+                               background_v=s.background_v)
     return s, _command(params, s, obs, v_xy=v_xy, vz=-params.descend_speed_m_s)
 
 

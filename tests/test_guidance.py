@@ -45,11 +45,12 @@ def rz(yaw):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def readings_v(rig, p_WB, yaw, tilt, rng, power_scale=1.0):
+def readings_v(rig, p_WB, yaw, tilt, rng, power_scale=1.0, ambient_v=0.0):
+    """OPT101 + ADC outputs; ambient_v: a DC offset on every PD (room light, sun)."""
     p_BP, n_B = rigs.photodiode_frames_B(rig, tilt)
     R = rz(yaw)
     E = irradiance_W_m2(p_WB + p_BP @ R.T, n_B @ R.T, power_scale)
-    v = DARK_V + V_PER_W_M2 * E + rng.normal(0.0, NOISE_V, E.shape)
+    v = DARK_V + ambient_v + V_PER_W_M2 * E + rng.normal(0.0, NOISE_V, E.shape)
     return np.clip(np.round(v / LSB_V) * LSB_V, 0.0, SAT_V)
 
 
@@ -72,7 +73,8 @@ class Flight:
         return float(np.hypot(self.p_end_W[0], self.p_end_W[1]))
 
 
-def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=None):
+def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=None,
+        ambient_v=0.0):
     rig = rigs.make_rig(rig_name)
     params = params or GuidanceParams()
     rng = np.random.default_rng(seed)
@@ -87,7 +89,8 @@ def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=No
         estimate = Estimate(altitude_m=p[2] - support_z(p), yaw_rad=guidance.wrap_angle(yaw),
                             v_H=rz(yaw).T @ v)
         state, cmd = guidance.guidance_step(
-            rig, params, state, readings_v(rig, p, yaw, tilt, rng, power_scale), tilt,
+            rig, params, state, readings_v(rig, p, yaw, tilt, rng, power_scale, ambient_v),
+            tilt,
             estimate, t, DT_S)
         if state.phase == "lost":  # the episode ends; the drone hovers where it is
             outcome = "lost"
@@ -131,6 +134,16 @@ def test_fit_yaw_sweep_recovers_the_half_cosine_lobe_in_closed_form():
     assert guidance.wrap_angle(fit.angle_rad - az0) == pytest.approx(0.0, abs=1e-6)
     assert fit.amplitude_v == pytest.approx(A / 2, rel=1e-3)
     assert fit.offset_v == pytest.approx(DARK_V + A / math.pi, rel=1e-3)
+
+
+def test_sweep_background_is_the_level_facing_away_from_the_light():
+    az = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
+    background = DARK_V + 0.02
+    v = background + 0.05 * np.maximum(np.cos(az - 0.4), 0.0)
+    assert guidance.sweep_background_v(az, v, 36) == pytest.approx(background, abs=1e-12)
+    rng = np.random.default_rng(2)
+    noisy = v + rng.normal(0.0, NOISE_V, v.size)
+    assert guidance.sweep_background_v(az, noisy, 36) == pytest.approx(background, abs=2e-4)
 
 
 def test_fit_yaw_sweep_is_not_biased_by_uneven_sampling():
@@ -341,6 +354,16 @@ def test_single_pd_baselines_step_in_legs_and_land_roughly(rig_name):
     assert flight.landing_error_m < 0.2
 
 
+def test_aira_ignores_a_dc_offset_on_every_pd():
+    # Paper, "Outdoors": ambient IR adds a DC offset that must not matter. Taken as dark
+    # light, 50 mV makes the downward PDs look as bright as the motorized one at 3 m.
+    flight = fly("aira", [0.0, 3.0, 1.1], -1.0, seed=6, ambient_v=0.05)
+    assert flight.outcome == "landed", flight.phases
+    assert flight.landing_error_m < 0.10
+    k = flight.step_phases.index("arpd")
+    assert np.hypot(*flight.trajectory[k, :2]) < 1.0
+
+
 def test_far_beyond_range_ends_lost_in_place():
     flight = fly("aira", [40.0, 0.0, 1.1], 1.0, seed=3)
     assert flight.outcome == "lost"
@@ -357,6 +380,8 @@ def test_source_off_ends_lost_without_moving(rig_name):
         assert "descend" not in flight.phases and "advance" not in flight.phases
         assert np.hypot(flight.p_end_W[0] - 1.0, flight.p_end_W[1] - 0.5) < 0.05
         assert flight.p_end_W[2] == pytest.approx(1.1, abs=0.05)
+    lit_room = fly("aira", [1.0, 0.5, 1.1], 0.5, 0, power_scale=0.0, ambient_v=0.02)
+    assert lit_room.outcome == "lost" and "advance" not in lit_room.phases
 
 
 def test_same_seed_same_flight():
