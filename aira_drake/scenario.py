@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from aira_drake import guidance, photodiode, rigs, vehicle
+from aira_drake import rigs, vehicle
+from aira_drake.guidance import GuidanceParams
+from aira_drake.photodiode import AdcParams, Opt101Params
 from aira_drake.scene import SceneError, load_scene, load_typed_yaml, start_pose
 from aira_drake.servo import ServoParams
 
@@ -31,12 +33,10 @@ class Scenario:
     # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
     guidance_rate_hz: float = 25.0
     bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode
-    photodiode: photodiode.Opt101Params = dataclasses.field(
-        default_factory=photodiode.Opt101Params)
-    adc: photodiode.AdcParams = dataclasses.field(default_factory=photodiode.AdcParams)
+    photodiode: Opt101Params = dataclasses.field(default_factory=Opt101Params)
+    adc: AdcParams = dataclasses.field(default_factory=AdcParams)
     servo: ServoParams = dataclasses.field(default_factory=ServoParams)
-    guidance: guidance.GuidanceParams = dataclasses.field(
-        default_factory=guidance.GuidanceParams)
+    guidance: GuidanceParams = dataclasses.field(default_factory=GuidanceParams)
 
 
 def load_scenario(path: str | Path) -> Scenario:
