@@ -128,8 +128,11 @@ class SceneGeometry:
         self.intersector = RayMeshIntersector(mesh)
         self._empty = len(mesh.faces) == 0
         if not self._empty:
-            # Build the Embree scene now, not in the first timed query.
+            # Build the Embree scene now, not in the first timed query, and keep trimesh's
+            # scaled Embree wrapper: going through RayMeshIntersector re-hashes the mesh on
+            # every call, which costs more than the query itself for a handful of rays.
             self.intersector.intersects_first(np.zeros((1, 3)), np.array([[0.0, 0, 1]]))
+            self._embree = self.intersector._scene
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -235,7 +238,7 @@ class SceneGeometry:
             return np.full(n, -1, np.int64), np.full(n, np.inf)
         # Embree (float32) finds the triangle; the distance is recomputed in float64 as
         # the ray-plane intersection with that triangle.
-        tri = np.asarray(self.intersector.intersects_first(o, d), np.int64)
+        tri = np.asarray(self._embree.run(o, d), np.int64)
         hit = tri >= 0
         safe_tri = np.where(hit, tri, 0)
         nrm = self._tri_n[safe_tri]
@@ -262,10 +265,17 @@ class SceneGeometry:
             if long_enough.any():
                 blocked[long_enough] = self.occluded(a[long_enough], b[long_enough])
             return blocked
+        if self._empty:
+            return np.zeros(len(length), bool)
         u = delta / length[:, None]
-        _, dist = self.first_hit(a + SURFACE_EPSILON_M * u, u)
-        # dist is measured from the shifted start: blocked before the last epsilon.
-        return dist < length - 2 * SURFACE_EPSILON_M
+        # Embree's occlusion query with tfar = the segment's length less both epsilons.
+        # It runs in float32 in trimesh's scaled frame (~1e-5 m here), far below the
+        # 1e-4 m end tolerance, so no float64 re-check is needed.
+        wrap = self._embree
+        origins = ((a + SURFACE_EPSILON_M * u - wrap.origin) * wrap.scale).astype(np.float32)
+        reach = ((length - 2 * SURFACE_EPSILON_M) * wrap.scale).astype(np.float32)
+        hit = wrap.scene.run(origins, u.astype(np.float32), dists=reach, query="OCCLUDED")
+        return np.asarray(hit) != -1
 
     # ------------------------------------------------------------------ collisions
     def clearance(self, shape: fcl.CollisionGeometry, X_W: np.ndarray

@@ -118,22 +118,42 @@ def horizontal_direction_B(mount: PhotodiodeMount) -> np.ndarray:
     return u / norm
 
 
-def photodiode_frames_B(rig: Rig, tilt_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """(p_BP (N, 3) m, n_B (N, 3) unit normals) with the servo at `tilt_rad`."""
-    p_BP = np.array([m.p_BP for m in rig.mounts], float).reshape(-1, 3)
-    n_B = np.empty_like(p_BP)
-    down = np.array(_DOWN_B)
-    for i, mount in enumerate(rig.mounts):
-        if mount.motorized:
-            n = math.cos(tilt_rad) * horizontal_direction_B(mount) + math.sin(tilt_rad) * down
-        else:
+class RigFrames:
+    """A rig's photodiode positions and normals in B, precomputed once.
+
+    Only the motorized photodiodes' normals depend on the servo tilt; the light
+    transport asks for them at every sample, so everything else is computed here once.
+    """
+
+    def __init__(self, rig: Rig):
+        self.p_BP = np.array([m.p_BP for m in rig.mounts], float).reshape(-1, 3)
+        self._fixed_n_B = np.empty_like(self.p_BP)
+        self._motorized = np.array([m.motorized for m in rig.mounts], bool)
+        self._u_B = np.zeros_like(self.p_BP)
+        for i, mount in enumerate(rig.mounts):
+            if mount.motorized:
+                self._u_B[i] = horizontal_direction_B(mount)
+                continue
             n = np.asarray(mount.n_B, float)
             norm = np.linalg.norm(n)
             if norm < 1e-12:
                 raise ValueError(f"mount '{mount.name}' has a zero normal")
-            n = n / norm
-        n_B[i] = n
-    return p_BP, n_B
+            self._fixed_n_B[i] = n / norm
+        self._any_motorized = bool(self._motorized.any())
+
+    def normals_B(self, tilt_rad: float) -> np.ndarray:
+        """(N, 3) unit normals with the servo at `tilt_rad` (0 side, pi/2 down)."""
+        n_B = self._fixed_n_B.copy()
+        if self._any_motorized:
+            n_B[self._motorized] = (math.cos(tilt_rad) * self._u_B[self._motorized]
+                                    + math.sin(tilt_rad) * np.asarray(_DOWN_B))
+        return n_B
+
+
+def photodiode_frames_B(rig: Rig, tilt_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """(p_BP (N, 3) m, n_B (N, 3) unit normals) with the servo at `tilt_rad`."""
+    frames = RigFrames(rig)
+    return frames.p_BP.copy(), frames.normals_B(tilt_rad)
 
 
 def validate_rig(rig: Rig) -> None:

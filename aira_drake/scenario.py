@@ -25,11 +25,12 @@ class Scenario:
     start_name: str = ""  # a named start of the scene (its `starts:`); overrides `start`
     seed: int = 0  # one seed per episode: sensor noise and every other random draw
     duration_s: float = 120.0  # s of simulated time before the episode times out
-    # 2 ms resolves the motor lag (tens of ms) and the rigid contact at touchdown.
-    plant_time_step_s: float = 0.002
-    # Attitude loops of small flight controllers run at hundreds of Hz; 200 Hz is enough
-    # for the attitude bandwidth used here (see vehicle.FlightControllerGains).
-    controller_rate_hz: float = 200.0
+    # s; the vehicle's tuned step (systems/quadrotor.py DEFAULT_PLANT_TIME_STEP_S explains
+    # why 10 ms resolves its dynamics and touchdown).
+    plant_time_step_s: float = 0.01
+    # Hz; one rate for the whole cascade (systems/flight_controller.py
+    # DEFAULT_CONTROLLER_RATE_HZ gives the reasoning for 50 Hz).
+    controller_rate_hz: float = 50.0
     # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
     guidance_rate_hz: float = 25.0
     bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode

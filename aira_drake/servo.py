@@ -14,8 +14,8 @@ class ServoParams:
     time_constant_s: float = 0.03
     min_tilt_deg: float = 0.0  # side-facing (paper: 0 deg)
     max_tilt_deg: float = 90.0  # downward-facing (paper: 90 deg)
-    # The servo's PWM frame is 50 Hz; 100 Hz resolves its motion without costing much.
-    update_rate_hz: float = 100.0
+    # Hz. A hobby servo takes a new position command once per 20 ms PWM frame (50 Hz).
+    update_rate_hz: float = 50.0
 
 
 def servo_step(tilt_rad: float, command_rad: float, dt: float, params: ServoParams) -> float:

@@ -42,38 +42,35 @@ def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, nor
     """
     p = np.asarray(points_W, float).reshape(-1, 3)
     n = np.asarray(normals_W, float).reshape(-1, 3)
-    n = n / np.sqrt((n * n).sum(axis=1))[:, None]
-    num_rx, num_em = len(p), len(emitters)
-    E = np.zeros(num_rx)
-    if num_rx == 0 or num_em == 0:
+    n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    E = np.zeros(len(p))
+    if len(p) == 0:
         return E
-    scale = (np.ones(num_em) if emitter_power_scale is None
-             else np.asarray(emitter_power_scale, float).reshape(num_em))
     cos_fov = math.cos(math.radians(min(max(fov_deg, 0.0), 180.0)))
-
-    p_S = np.array([e.p_WS for e in emitters], float)  # (M, 3)
-    v = p[None, :, :] - p_S[:, None, :]  # (M, N, 3) source -> receiver
-    d2 = (v * v).sum(axis=2)
-    d = np.sqrt(d2)
-    u = v / np.where(d > 0.0, d, 1.0)[..., None]  # unit, leaving the source
-    cos_psi = -(u * n[None, :, :]).sum(axis=2)  # the receiver sees the source along -u
-    visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 0.0) & (scale[:, None] != 0)
-    m_idx, r_idx = np.nonzero(visible)
-    if len(m_idx) == 0:
-        return E
-    # One batched occlusion query for every visible (emitter, receiver) pair, started
-    # just off the receiver so that a receiver lying on a surface is not hidden by it.
-    blocked = geometry.occluded(p[r_idx] + SURFACE_EPSILON_M * n[r_idx], p_S[m_idx])
-    m_idx, r_idx = m_idx[~blocked], r_idx[~blocked]
-    c = cos_psi[m_idx, r_idx]
-    response = c if angular_response is None else np.asarray(angular_response(c), float)
-    contribution = response / d2[m_idx, r_idx]
+    # Occlusion rays start just off the receiver, so a receiver lying on a surface is
+    # not hidden by it. One emitter at a time: scenes hold one or two, and the per-call
+    # overhead (a few receivers, thousands of calls per episode) is what costs here.
+    p_ray = p + SURFACE_EPSILON_M * n
     for j, emitter in enumerate(emitters):
-        sel = m_idx == j
-        if not sel.any():
+        k = 1.0 if emitter_power_scale is None else float(emitter_power_scale[j])
+        if k == 0.0:
             continue
-        rx = r_idx[sel]
-        contribution[sel] *= (scale[j] * np.asarray(emitter.intensity_w_sr(u[j, rx]), float)
-                              * glass_transmission(geometry.station, p_S[j], p[rx]))
-    np.add.at(E, r_idx, contribution)
+        v = p - emitter.p_WS  # (N, 3) source -> receiver
+        d2 = np.einsum("ij,ij->i", v, v)
+        d = np.sqrt(d2)
+        u = v / np.where(d > 0.0, d, 1.0)[:, None]  # unit, leaving the source
+        cos_psi = -np.einsum("ij,ij->i", u, n)  # the receiver sees the source along -u
+        visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 0.0)
+        if not visible.all():
+            if not visible.any():
+                continue
+            idx = np.flatnonzero(visible)
+        else:
+            idx = slice(None)
+        c = cos_psi[idx]
+        blocked = geometry.occluded(p_ray[idx], np.broadcast_to(emitter.p_WS, (len(c), 3)))
+        response = c if angular_response is None else np.asarray(angular_response(c), float)
+        E[idx] += np.where(blocked, 0.0, k * response / d2[idx]
+                           * emitter.intensity_w_sr(u[idx])
+                           * glass_transmission(geometry.station, emitter.p_WS, p[idx]))
     return E

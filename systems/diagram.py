@@ -1,7 +1,6 @@
 """The landing Diagram: quadrotor, bulb, light transport, sensors, servo and guidance."""
 
 from pydrake.common import RandomDistribution
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, RandomSource
 
@@ -15,7 +14,7 @@ from systems.flight_controller import AddFlightController
 from systems.guidance import Guidance
 from systems.light_transport import LightTransport
 from systems.photodiode_array import PhotodiodeArray
-from systems.quadrotor import AddQuadrotor
+from systems.quadrotor import AddFlightPlant, AddQuadrotor
 from systems.scene_plant import AddSceneToPlant
 from systems.servo import TiltServo
 
@@ -53,7 +52,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
         raise ValueError(f"{scenario.scene_file}: the scene has no emitters to land on")
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.plant_time_step_s)
+    plant, scene_graph = AddFlightPlant(builder, scenario.plant_time_step_s)
     plant.set_name(PLANT)
     AddSceneToPlant(plant, scene)
     quad = AddQuadrotor(builder, plant, params)

@@ -52,11 +52,20 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     floor_z = scene.room.min[2] if scene.room is not None else 0.0
     half_height = 0.5 * params.collision_box_m[2]
 
+    # Above the highest support the drone cannot be resting: a cheap test every step.
+    highest_rest_z = half_height + REST_GAP_M + max(
+        floor_z, scene.station.position[2] if scene.station is not None else floor_z)
     rest = {"since": None, "touchdown": None}
 
     def monitor(root_context):
+        if phase_port.Eval(guide_context)[0] == lost_index:
+            return EventStatus.ReachedTermination(diagram, "lost")
+        x = state_port.Eval(plant_context)
+        if x[6] > highest_rest_z:
+            rest["since"] = None
+            return EventStatus.Succeeded()
         t = root_context.get_time()
-        R_WB, p_WB, _, v_WB = frames.split_drone_state(state_port.Eval(plant_context))
+        p_WB, v_WB = x[4:7], x[10:13]
         support_z = floor_z
         if episode.on_pad(p_WB, scene.station):
             support_z = scene.station.position[2]
@@ -65,16 +74,13 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         if not resting:
             rest["since"] = None
         elif rest["since"] is None:
-            rest["since"] = (t, p_WB.copy())
+            rest["since"] = (t, np.array(p_WB))
         elif t - rest["since"][0] >= REST_DURATION_S:
             rest["touchdown"] = rest["since"]
             return EventStatus.ReachedTermination(diagram, "touchdown")
-        if int(phase_port.Eval(guide_context)[0]) == lost_index:
-            return EventStatus.ReachedTermination(diagram, "lost")
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
-    simulator.set_publish_every_time_step(False)
     simulator.set_target_realtime_rate(realtime_rate)  # 0: as fast as possible
     simulator.Initialize()
     if meshcat is not None and html_path is not None:

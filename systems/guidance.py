@@ -1,6 +1,5 @@
 """The guidance law as a system: photodiode readings in, flight setpoints out."""
 
-import copy
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -46,7 +45,7 @@ class Guidance(LeafSystem):
         self._readings_port = self.DeclareVectorInputPort("readings", n)
         self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
-        initial = (guidance.initial_guidance_state(rig, params), _hold_command())
+        initial = _Memory(guidance.initial_guidance_state(rig, params), _hold_command())
         self._memory_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
         self._setpoint_port = self.DeclareVectorOutputPort("setpoint", 4, self._calc_setpoint)
@@ -79,7 +78,7 @@ class Guidance(LeafSystem):
     def reset_memory(self, context) -> None:
         params = context.get_abstract_parameter(self._params_index).get_value()
         context.get_mutable_abstract_state(self._memory_index).set_value(
-            (guidance.initial_guidance_state(self._rig, params), _hold_command()))
+            _Memory(guidance.initial_guidance_state(self._rig, params), _hold_command()))
 
     def estimate(self, drone_state) -> guidance.Estimate:
         """What the drone knows: altimeter height, heading, velocity in H."""
@@ -93,17 +92,18 @@ class Guidance(LeafSystem):
 
     def _update(self, context, state):
         params = context.get_abstract_parameter(self._params_index).get_value()
-        memory, _ = context.get_abstract_state(self._memory_index).get_value()
+        memory = context.get_abstract_state(self._memory_index).get_value().state
         new_memory, command = guidance.guidance_step(
-            self._rig, params, copy.deepcopy(memory),
+            self._rig, params, memory,
             np.array(self._readings_port.Eval(context)),
             float(self._tilt_port.Eval(context)[0]),
             self.estimate(self._state_port.Eval(context)),
             context.get_time(), self._dt)
-        state.get_mutable_abstract_state(self._memory_index).set_value((new_memory, command))
+        state.get_mutable_abstract_state(self._memory_index).set_value(
+            _Memory(new_memory, command))
 
     def _command(self, context) -> guidance.Command:
-        return context.get_abstract_state(self._memory_index).get_value()[1]
+        return context.get_abstract_state(self._memory_index).get_value().command
 
     def _calc_setpoint(self, context, output):
         command = self._command(context)
@@ -114,6 +114,28 @@ class Guidance(LeafSystem):
 
     def _calc_phase(self, context, output):
         output.SetFromVector([guidance.PHASES.index(self._command(context).phase)])
+
+
+class _Memory:
+    """The guidance law's state and latest command, shared rather than deep-copied.
+
+    Drake copies abstract state (deepcopy for Python values) whenever it clones a
+    context or prepares an update. guidance_step never mutates its input state or the
+    commands it returned (tests/test_guidance.py checks this), so a copy may share them:
+    copying costs nothing instead of a deep copy of every array at every update.
+    """
+
+    __slots__ = ("state", "command")
+
+    def __init__(self, state, command):
+        self.state = state
+        self.command = command
+
+    def __deepcopy__(self, memo):
+        return _Memory(self.state, self.command)
+
+    def __copy__(self):
+        return _Memory(self.state, self.command)
 
 
 def _hold_command() -> guidance.Command:

@@ -34,8 +34,13 @@ class LightTransport(LeafSystem):
         self._geometry = geometry
         self._emitters = list(emitters)
         self._nominal_power = np.array([e.radiant_power_w for e in self._emitters])
-        self._rig = rig
+        self._rig_frames = rigs.RigFrames(rig)
         self._pd_params = photodiode_params
+        # The transport's default is the cosine receiver with the FOV cut-off, which is
+        # what photodiode.angular_response does without a table: skip the extra call.
+        self._response = None
+        if photodiode_params.angular_response_deg:
+            self._response = lambda c: photodiode.angular_response(c, photodiode_params)
         n = len(rig.mounts)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
         self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
@@ -58,8 +63,8 @@ class LightTransport(LeafSystem):
     def photodiode_frames_W(self, drone_state, tilt_rad):
         """(p_WP, n_W) of every photodiode, (N,3) each."""
         R_WB, p_WB, _, _ = frames.split_drone_state(drone_state)
-        p_BP, n_B = rigs.photodiode_frames_B(self._rig, tilt_rad)
-        return p_WB + p_BP @ R_WB.T, n_B @ R_WB.T
+        n_B = self._rig_frames.normals_B(tilt_rad)
+        return p_WB + self._rig_frames.p_BP @ R_WB.T, n_B @ R_WB.T
 
     def _calc_irradiance(self, context, output):
         p_WP, n_W = self.photodiode_frames_W(
@@ -67,7 +72,6 @@ class LightTransport(LeafSystem):
         scale = self._power_port.Eval(context) / self._nominal_power
         E = transport.direct_irradiance(
             self._geometry, self._emitters, p_WP, n_W,
-            fov_deg=self._pd_params.fov_deg,
-            angular_response=lambda c: photodiode.angular_response(c, self._pd_params),
+            fov_deg=self._pd_params.fov_deg, angular_response=self._response,
             emitter_power_scale=scale)
         output.SetFromVector(E)
