@@ -9,7 +9,8 @@ import numpy as np
 from aira_drake import rigs, vehicle
 from aira_drake.guidance import GuidanceParams
 from aira_drake.photodiode import AdcParams, Opt101Params
-from aira_drake.scene import SceneError, load_scene, load_typed_yaml, start_pose
+from aira_drake.scene import (SceneError, load_scene, load_typed_yaml, point_inside_box,
+                              start_pose)
 from aira_drake.servo import ServoParams
 
 
@@ -73,10 +74,23 @@ def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
 
 
 def resolved_start(scenario: Scenario, scene) -> tuple[np.ndarray, float]:
-    """(p_WB [m], yaw [rad]) where the episode starts."""
+    """(p_WB [m], yaw [rad]) where the episode starts; SceneError if it cannot."""
     if scenario.start_name:
-        return start_pose(scene, scenario.start_name, scenario.scene_file)
-    return np.asarray(scenario.start, float), math.radians(scenario.start_yaw_deg)
+        p_W, yaw = start_pose(scene, scenario.start_name, scenario.scene_file)
+    else:
+        p_W, yaw = np.asarray(scenario.start, float), math.radians(scenario.start_yaw_deg)
+    where = f"start {p_W.tolist()}"
+    if scene.room is not None and (np.any(p_W <= scene.room.min)
+                                   or np.any(p_W >= scene.room.max)):
+        raise SceneError(scenario.scene_file, "start", f"{where} lies outside the room "
+                         f"{scene.room.min} .. {scene.room.max}")
+    floor_z = scene.room.min[2] if scene.room is not None else 0.0
+    if p_W[2] <= floor_z:
+        raise SceneError(scenario.scene_file, "start", f"{where} is not above the floor")
+    for i, box in enumerate(scene.boxes):
+        if point_inside_box(box, p_W):
+            raise SceneError(scenario.scene_file, "start", f"{where} lies inside boxes[{i}]")
+    return p_W, yaw
 
 
 def load_scenario_scene(scenario: Scenario):
