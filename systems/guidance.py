@@ -45,7 +45,8 @@ class Guidance(LeafSystem):
         self._readings_port = self.DeclareVectorInputPort("readings", n)
         self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
-        initial = _Memory(guidance.initial_guidance_state(rig, params), _hold_command())
+        initial_state = guidance.initial_guidance_state(rig, params)
+        initial = _Memory(initial_state, _hold_command(initial_state.phase))
         self._memory_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
         self._setpoint_port = self.DeclareVectorOutputPort("setpoint", 4, self._calc_setpoint)
@@ -77,8 +78,9 @@ class Guidance(LeafSystem):
 
     def reset_memory(self, context) -> None:
         params = context.get_abstract_parameter(self._params_index).get_value()
+        initial_state = guidance.initial_guidance_state(self._rig, params)
         context.get_mutable_abstract_state(self._memory_index).set_value(
-            _Memory(guidance.initial_guidance_state(self._rig, params), _hold_command()))
+            _Memory(initial_state, _hold_command(initial_state.phase)))
 
     def estimate(self, drone_state) -> guidance.Estimate:
         """What the drone knows: altimeter height, heading, velocity in H."""
@@ -138,7 +140,6 @@ class _Memory:
         return _Memory(self.state, self.command)
 
 
-def _hold_command() -> guidance.Command:
+def _hold_command(phase: str) -> guidance.Command:
     """Hover in place, photodiode side-facing, before the first guidance update."""
-    return guidance.Command(v_H=np.zeros(3), yaw_rate_rad_s=0.0, tilt_rad=0.0,
-                            phase=guidance.PHASES[0])
+    return guidance.Command(v_H=np.zeros(3), yaw_rate_rad_s=0.0, tilt_rad=0.0, phase=phase)

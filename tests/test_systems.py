@@ -80,7 +80,7 @@ def test_guidance_system_outputs_a_command_and_a_phase():
     system.get_drone_state_input_port().FixValue(context, hovering_state([2.0, 0.0, 1.1]))
     assert system.get_setpoint_output_port().Eval(context).shape == (4,)
     phase0 = system.get_phase_output_port().Eval(context)[0]
-    assert guidance.PHASES[int(phase0)] == guidance.PHASES[0]
+    assert guidance.PHASES[int(phase0)] == "yaw_sweep"  # AIRA starts by sweeping yaw
     Simulator(system, context).AdvanceTo(1.0)
     setpoint = system.get_setpoint_output_port().Eval(context)
     assert np.all(np.isfinite(setpoint))
