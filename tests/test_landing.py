@@ -46,6 +46,13 @@ def test_photodiode_arrays_land_within_10_cm_near_the_pad(rig, start):
     assert result.landing_time_s < 30.0
 
 
+def test_the_dji_mini_2_lands_with_the_paper_arpd6_rig():
+    # The paper flew ArPD6 on a DJI Mini 2 (section "Line of Sight Evaluation").
+    result = land("arpd6", [0.8, 0.0, 1.0], vehicle="mini2")
+    assert result.outcome == "landed", result.summary_line()
+    assert result.landing_error_m < 0.10 and result.vehicle == "mini2"
+
+
 def test_far_beyond_range_ends_lost_without_moving_away():
     result = land("aira", [60.0, 0.0, 1.2], scene=OPEN_GROUND, duration_s=120.0)
     assert result.outcome in ("lost", "timeout"), result.summary_line()
