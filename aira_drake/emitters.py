@@ -46,6 +46,11 @@ class RadiationPattern:
         axis (0..pi), normalised so 2*pi*integral_0^pi I(theta) sin(theta) dtheta = 1."""
         raise NotImplementedError
 
+    def intensity_per_watt_cos(self, cos_theta: np.ndarray) -> np.ndarray:
+        """The same, from cos(theta); patterns defined in cos(theta) override this to
+        skip the arccos round trip on the light transport's hot path."""
+        return self.intensity_per_watt(np.arccos(np.clip(cos_theta, -1.0, 1.0)))
+
 
 @dataclasses.dataclass(frozen=True)
 class LambertianPattern(RadiationPattern):
@@ -61,7 +66,10 @@ class LambertianPattern(RadiationPattern):
             raise ValueError(f"Lambertian order must be >= 0, got {self.order}")
 
     def intensity_per_watt(self, theta_rad):
-        c = np.cos(np.asarray(theta_rad, dtype=float))
+        return self.intensity_per_watt_cos(np.cos(np.asarray(theta_rad, dtype=float)))
+
+    def intensity_per_watt_cos(self, cos_theta):
+        c = np.asarray(cos_theta, dtype=float)
         front = c > 0.0
         c_front = np.where(front, c, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -153,7 +161,10 @@ class IrBulbPattern(RadiationPattern):
         self._scale = 1.0 / (2.0 * math.pi * integral_mu)
 
     def intensity_per_watt(self, theta_rad):
-        mu = np.cos(np.asarray(theta_rad, dtype=float))
+        return self.intensity_per_watt_cos(np.cos(np.asarray(theta_rad, dtype=float)))
+
+    def intensity_per_watt_cos(self, cos_theta):
+        mu = np.asarray(cos_theta, dtype=float)
         shadow = np.clip(1.0 - np.minimum(mu, 0.0) / self._mu_b, 0.0, 1.0)
         return self._scale * 0.5 * (1.0 + mu) * shadow
 
@@ -293,8 +304,12 @@ class PointEmitter:
         """
         d = np.asarray(directions_W, dtype=float)
         cos_theta = (d @ self.axis_W) / np.linalg.norm(d, axis=-1)
-        theta = np.arccos(np.clip(cos_theta, -1.0, 1.0))
-        return self.radiant_power_w * self.pattern.intensity_per_watt(theta)
+        return self.radiant_power_w * self.pattern.intensity_per_watt_cos(cos_theta)
+
+    def intensity_w_sr_unit(self, unit_directions_W: np.ndarray) -> np.ndarray:
+        """intensity_w_sr for directions already of unit length (the transport's)."""
+        return self.radiant_power_w * self.pattern.intensity_per_watt_cos(
+            unit_directions_W @ self.axis_W)
 
 
 def emitter_from_config(config: scene.Emitter) -> PointEmitter:

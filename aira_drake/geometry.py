@@ -265,16 +265,23 @@ class SceneGeometry:
             if long_enough.any():
                 blocked[long_enough] = self.occluded(a[long_enough], b[long_enough])
             return blocked
+        return self.occluded_rays(a, delta / length[:, None], length)
+
+    def occluded_rays(self, origins_W, unit_directions_W, lengths_m) -> np.ndarray:
+        """occluded() for segments given as origin, unit direction and length (> 2 eps).
+
+        Embree's occlusion query with tfar = the length less both end epsilons. It runs
+        in float32 in trimesh's scaled frame (~1e-5 m here), far below the 1e-4 m end
+        tolerance, so no float64 re-check is needed.
+        """
         if self._empty:
-            return np.zeros(len(length), bool)
-        u = delta / length[:, None]
-        # Embree's occlusion query with tfar = the segment's length less both epsilons.
-        # It runs in float32 in trimesh's scaled frame (~1e-5 m here), far below the
-        # 1e-4 m end tolerance, so no float64 re-check is needed.
+            return np.zeros(len(lengths_m), bool)
         wrap = self._embree
-        origins = ((a + SURFACE_EPSILON_M * u - wrap.origin) * wrap.scale).astype(np.float32)
-        reach = ((length - 2 * SURFACE_EPSILON_M) * wrap.scale).astype(np.float32)
-        hit = wrap.scene.run(origins, u.astype(np.float32), dists=reach, query="OCCLUDED")
+        origins = ((origins_W + SURFACE_EPSILON_M * unit_directions_W - wrap.origin)
+                   * wrap.scale).astype(np.float32)
+        reach = ((lengths_m - 2 * SURFACE_EPSILON_M) * wrap.scale).astype(np.float32)
+        hit = wrap.scene.run(origins, unit_directions_W.astype(np.float32), dists=reach,
+                             query="OCCLUDED")
         return np.asarray(hit) != -1
 
     # ------------------------------------------------------------------ collisions

@@ -60,7 +60,8 @@ def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, nor
         d = np.sqrt(d2)
         u = v / np.where(d > 0.0, d, 1.0)[:, None]  # unit, leaving the source
         cos_psi = -np.einsum("ij,ij->i", u, n)  # the receiver sees the source along -u
-        visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 0.0)
+        # Segments shorter than both occlusion epsilons cannot be blocked; count them out.
+        visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 2.5 * SURFACE_EPSILON_M)
         if not visible.all():
             if not visible.any():
                 continue
@@ -68,9 +69,9 @@ def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, nor
         else:
             idx = slice(None)
         c = cos_psi[idx]
-        blocked = geometry.occluded(p_ray[idx], np.broadcast_to(emitter.p_WS, (len(c), 3)))
+        blocked = geometry.occluded_rays(p_ray[idx], -u[idx], d[idx] - SURFACE_EPSILON_M)
         response = c if angular_response is None else np.asarray(angular_response(c), float)
         E[idx] += np.where(blocked, 0.0, k * response / d2[idx]
-                           * emitter.intensity_w_sr(u[idx])
+                           * emitter.intensity_w_sr_unit(u[idx])
                            * glass_transmission(geometry.station, emitter.p_WS, p[idx]))
     return E

@@ -49,10 +49,16 @@ class Guidance(LeafSystem):
         initial = _Memory(initial_state, _hold_command(initial_state.phase))
         self._memory_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
-        self._setpoint_port = self.DeclareVectorOutputPort("setpoint", 4, self._calc_setpoint)
+        # The outputs read only the abstract state: cache them until it changes, not
+        # until the next time step (the episode monitor reads the phase every step).
+        depends_on_memory = {self.abstract_state_ticket(self._memory_index)}
+        self._setpoint_port = self.DeclareVectorOutputPort(
+            "setpoint", 4, self._calc_setpoint, prerequisites_of_calc=depends_on_memory)
         self._tilt_command_port = self.DeclareVectorOutputPort(
-            "tilt_command", 1, self._calc_tilt_command)
-        self._phase_port = self.DeclareVectorOutputPort("phase", 1, self._calc_phase)
+            "tilt_command", 1, self._calc_tilt_command,
+            prerequisites_of_calc=depends_on_memory)
+        self._phase_port = self.DeclareVectorOutputPort(
+            "phase", 1, self._calc_phase, prerequisites_of_calc=depends_on_memory)
 
     def get_readings_input_port(self):
         return self._readings_port
