@@ -9,12 +9,8 @@ prints {"direct_w_m2": ..., "reflected_w_m2": [], "total_w_m2": ...}. Reflection
 import argparse
 import json
 import sys
-from pathlib import Path
 
-try:
-    import aira_drake  # noqa: F401
-except ImportError:  # running from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import _paths  # noqa: F401  (repo root on sys.path)
 
 from aira_drake.light_field import point_irradiance
 from aira_drake.scene import SceneError, load_scene

@@ -10,12 +10,8 @@ sources in turn (ir_bulb, vcsel_no_lens, vcsel_lens1, vcsel_lens2), one column e
 
 import argparse
 import sys
-from pathlib import Path
 
-try:
-    import aira_drake  # noqa: F401
-except ImportError:  # running from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import _paths  # noqa: F401  (repo root on sys.path)
 
 from aira_drake.light_field import NORMAL_MODES, run_light_field
 from aira_drake.scene import SceneError
