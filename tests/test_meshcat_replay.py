@@ -27,7 +27,8 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from aira_drake.scene import Emitter, Scene, Station
-from systems.visualization import PHASE_PALETTE, AddLandingVisualization, SaveHtmlReplay
+from systems.visualization import AddLandingVisualization, SaveHtmlReplay
+from systems.visualization_helpers import PHASE_PALETTE
 
 # Colours of the stand-in scene, picked far in hue from the phase colours in use
 # (blue 218 deg, orange 33 deg) and from each other.

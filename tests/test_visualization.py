@@ -1,4 +1,5 @@
-"""LandingOverlay on its own (fixed inputs, forced publish) and the pure drawing helpers."""
+"""LandingOverlay on its own (fixed inputs, forced publish) and the pure drawing helpers
+(systems/visualization_helpers.py)."""
 
 import io
 import math
@@ -15,6 +16,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from aira_drake.scene import Emitter, Scene, Station
 from systems import visualization as viz
+from systems import visualization_helpers as helpers
 
 PHASES = ["search", "approach", "descend"]
 FULL_SCALE_V = 3.7
@@ -75,28 +77,28 @@ def fixed_context(overlay, *, X_WB, readings, tilt, phase, time=0.0):
 
 
 def test_bar_heights_are_reading_over_full_scale_clipped():
-    h = viz.bar_heights([0.37, 1.85, 3.7, 5.0, -1.0, np.nan], 3.7, full_height_m=0.25)
+    h = helpers.bar_heights([0.37, 1.85, 3.7, 5.0, -1.0, np.nan], 3.7, full_height_m=0.25)
     np.testing.assert_allclose(h, [0.025, 0.125, 0.25, 0.25, 0.25e-3, 0.25e-3])
     with pytest.raises(ValueError):
-        viz.bar_heights([1.0], 0.0)
+        helpers.bar_heights([1.0], 0.0)
 
 
 def test_saturated_threshold_is_99_percent_of_full_scale():
-    np.testing.assert_array_equal(viz.saturated([3.65, 3.67, 3.7, 4.0], 3.7),
+    np.testing.assert_array_equal(helpers.saturated([3.65, 3.67, 3.7, 4.0], 3.7),
                                   [False, True, True, True])  # 0.99 * 3.7 = 3.663 V
 
 
 def test_phase_slot_rounds_and_maps_out_of_range_to_unknown():
-    assert [viz.phase_slot(v, 3) for v in (0.0, 1.4, 1.6, 2.0)] == [0, 1, 2, 2]
-    assert [viz.phase_slot(v, 3) for v in (-1.0, 3.0, 99.0, math.nan, math.inf)] == [3] * 5
+    assert [helpers.phase_slot(v, 3) for v in (0.0, 1.4, 1.6, 2.0)] == [0, 1, 2, 2]
+    assert [helpers.phase_slot(v, 3) for v in (-1.0, 3.0, 99.0, math.nan, math.inf)] == [3] * 5
 
 
 def test_phase_colors_are_distinct_with_grey_unknown_last():
-    c = viz.phase_colors(3)
+    c = helpers.phase_colors(3)
     assert c.shape == (4, 4)
-    np.testing.assert_allclose(c[:3], viz.PHASE_PALETTE[:3])
-    np.testing.assert_allclose(c[3], viz.UNKNOWN_PHASE_RGBA)
-    many = viz.phase_colors(12)  # beyond the palette: golden-angle hues
+    np.testing.assert_allclose(c[:3], helpers.PHASE_PALETTE[:3])
+    np.testing.assert_allclose(c[3], helpers.UNKNOWN_PHASE_RGBA)
+    many = helpers.phase_colors(12)  # beyond the palette: golden-angle hues
     assert many.shape == (13, 4)
     rgb = many[:, :3]
     d = np.linalg.norm(rgb[:, None] - rgb[None], axis=-1) + np.eye(13)
@@ -108,64 +110,64 @@ def test_rotation_z_to_maps_z_onto_the_normal():
     normals = np.vstack([rng.normal(size=(50, 3)), [[0, 0, 2.0], [0, 0, -1.0],
                                                     [1e-14, 0, -1.0]]])
     for n in normals:
-        R = viz.rotation_z_to(n)
+        R = helpers.rotation_z_to(n)
         np.testing.assert_allclose(R @ [0, 0, 1], n / np.linalg.norm(n), atol=1e-12)
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
         assert np.linalg.det(R) == pytest.approx(1.0)
     # The smallest rotation: a tilt about y leaves y alone.
-    R = viz.rotation_z_to([math.sin(0.3), 0.0, math.cos(0.3)])
+    R = helpers.rotation_z_to([math.sin(0.3), 0.0, math.cos(0.3)])
     np.testing.assert_allclose(R, RollPitchYaw(0.0, 0.3, 0.0).ToRotationMatrix().matrix(),
                                atol=1e-12)
     with pytest.raises(ValueError):
-        viz.rotation_z_to([0.0, 0.0, 0.0])
+        helpers.rotation_z_to([0.0, 0.0, 0.0])
 
 
 def test_hud_rotation_turns_labels_towards_the_camera():
     offset = np.array([-1.6, -2.2, 1.3])
-    R = viz.hud_rotation(offset)
+    R = helpers.hud_rotation(offset)
     towards_camera = -R[:, 1]  # labels face -y_H
     np.testing.assert_allclose(towards_camera, [-1.6, -2.2, 0.0] / np.hypot(1.6, 2.2))
     np.testing.assert_allclose(R[:, 2], [0, 0, 1])
     assert np.linalg.det(R) == pytest.approx(1.0)
     # A camera straight above: fall back to facing -y.
-    np.testing.assert_allclose(viz.hud_rotation([0.0, 0.0, 3.0]), np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(helpers.hud_rotation([0.0, 0.0, 3.0]), np.eye(3), atol=1e-12)
 
 
 def test_bar_offsets_are_centred():
-    np.testing.assert_allclose(viz.bar_offsets_H(3, 0.04), [-0.04, 0.0, 0.04])
-    np.testing.assert_allclose(viz.bar_offsets_H(2, 0.04), [-0.02, 0.02])
+    np.testing.assert_allclose(helpers.bar_offsets_H(3, 0.04), [-0.04, 0.0, 0.04])
+    np.testing.assert_allclose(helpers.bar_offsets_H(2, 0.04), [-0.02, 0.02])
 
 
 def test_pad_outline_surrounds_the_glass():
-    loop = viz.pad_outline_W(Station(position=[1.0, 2.0, 0.1], pad_size=[0.2, 0.3]))
+    loop = helpers.pad_outline_W(Station(position=[1.0, 2.0, 0.1], pad_size=[0.2, 0.3]))
     assert loop.shape == (3, 5)
     np.testing.assert_allclose(loop[:, 0], loop[:, -1])
     np.testing.assert_allclose(loop[:2, :4].T, [[0.9, 1.85], [1.1, 1.85], [1.1, 2.15],
                                                 [0.9, 2.15]])
     np.testing.assert_allclose(loop[2], 0.101)
-    turned = viz.pad_outline_W(Station(position=[0.0, 0.0, 0.1], pad_size=[0.2, 0.3],
-                                       yaw_deg=90.0))
+    turned = helpers.pad_outline_W(Station(position=[0.0, 0.0, 0.1], pad_size=[0.2, 0.3],
+                                           yaw_deg=90.0))
     np.testing.assert_allclose(np.abs(turned[:2, :4]).max(axis=1), [0.15, 0.1])
 
 
 def test_camera_target_is_pad_then_emitter_then_origin():
     offset = (1.0, 0.0, 1.0)
-    cam, target = viz.camera_pose_W(Scene(station=Station(position=[2, 0, 0.1])), offset)
+    cam, target = helpers.camera_pose_W(Scene(station=Station(position=[2, 0, 0.1])), offset)
     np.testing.assert_allclose(target, [2, 0, 0.1])
     np.testing.assert_allclose(cam, [3, 0, 1.1])
-    _, target = viz.camera_pose_W(Scene(emitters=[Emitter(position=[0, 1, 0.2])]), offset)
+    _, target = helpers.camera_pose_W(Scene(emitters=[Emitter(position=[0, 1, 0.2])]), offset)
     np.testing.assert_allclose(target, [0, 1, 0.2])
-    _, target = viz.camera_pose_W(Scene(), offset)
+    _, target = helpers.camera_pose_W(Scene(), offset)
     np.testing.assert_allclose(target, [0, 0, 0])
 
 
 def test_label_texture_is_dark_text_on_the_phase_colour():
-    png = viz.label_texture_png("descend", (1.0, 0.55, 0.0, 1.0))
+    png = helpers.label_texture_png("descend", (1.0, 0.55, 0.0, 1.0))
     image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float)
     np.testing.assert_allclose(image[1, 1], [255, 140, 0], atol=2)  # 0.55 * 255 = 140
     dark = (image.sum(axis=-1) < 200).mean()
     assert 0.01 < dark < 0.4
-    longer = Image.open(io.BytesIO(viz.label_texture_png("a much longer name", (1, 1, 1))))
+    longer = Image.open(io.BytesIO(helpers.label_texture_png("a much longer name", (1, 1, 1))))
     assert longer.size[0] > image.shape[1]
 
 
@@ -208,7 +210,7 @@ def test_forced_publish_draws_pose_tilt_bars_and_phase(meshcat):
     (args, _), = spy.of("SetTransform", "/aira/hud")
     np.testing.assert_allclose(args[1].translation(), [0.5, -0.3, 1.1])
     np.testing.assert_allclose(args[1].rotation().matrix(),
-                               viz.hud_rotation(viz.DEFAULT_CAMERA_OFFSET_W))
+                               helpers.hud_rotation(viz.DEFAULT_CAMERA_OFFSET_W))
 
     scales = [spy.of("SetProperty", f"/aira/hud/bars/{i}/level")[0][0] for i in range(3)]
     assert all(a[1] == "scale" and a[3] == 0.25 for a in scales)
@@ -241,7 +243,7 @@ def test_trajectory_sample_update_and_segment(meshcat):
     overlay.ForcedPublish(context)
     (args, kwargs), = spy.of("SetLine", "/aira/trajectory/00000")
     np.testing.assert_allclose(args[1], [[0.0, 0.1], [0.0, 0.0], [1.0, 1.0]])
-    np.testing.assert_allclose(kwargs["rgba"].rgba, viz.PHASE_PALETTE[2])
+    np.testing.assert_allclose(kwargs["rgba"].rgba, helpers.PHASE_PALETTE[2])
     keys = [(a[2], a[3]) for a, _ in spy.of("SetProperty", "/aira/trajectory/00000")]
     assert keys == [(False, 0.0), (True, 0.1)]
 
