@@ -75,10 +75,11 @@ def on_pad(p_W, station) -> bool:
     if station is None:
         return False
     yaw = math.radians(station.yaw_deg)
-    d = np.asarray(p_W[:2], float) - np.asarray(station.position[:2], float)
+    dx = float(p_W[0]) - station.position[0]
+    dy = float(p_W[1]) - station.position[1]
     c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-    return bool(np.all(np.abs(local) <= 0.5 * np.asarray(station.pad_size)))
+    return (abs(c * dx + s * dy) <= 0.5 * station.pad_size[0]
+            and abs(-s * dx + c * dy) <= 0.5 * station.pad_size[1])
 
 
 def classify_outcome(*, touched_down: bool, p_touchdown_W, station, lost: bool) -> str:

@@ -27,6 +27,12 @@ def yaw_from_rotation(R_WB) -> float:
     return math.atan2(R_WB[1, 0], R_WB[0, 0])
 
 
+def yaw_from_quaternion_wxyz(q) -> float:
+    """yaw_from_rotation of the quaternion's rotation, without forming the matrix."""
+    w, x, y, z = (float(v) for v in q)
+    return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+
+
 def split_drone_state(x):
     """(R_WB, p_WB, w_WB, v_WB) from the 13-element free-body state."""
     x = np.asarray(x, float)

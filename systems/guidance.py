@@ -90,8 +90,9 @@ class Guidance(LeafSystem):
 
     def estimate(self, drone_state) -> guidance.Estimate:
         """What the drone knows: altimeter height, heading, velocity in H."""
-        R_WB, p_WB, _, v_WB = frames.split_drone_state(drone_state)
-        yaw = frames.yaw_from_rotation(R_WB)
+        x = np.asarray(drone_state)
+        p_WB, v_WB = x[4:7], x[10:13]
+        yaw = frames.yaw_from_quaternion_wxyz(x[0:4])
         support_z = self._floor_z
         if self._station is not None and on_pad(p_WB, self._station):
             support_z = self._station.position[2]

@@ -70,3 +70,13 @@ def test_quaternion_rotation_and_yaw_match_drake():
     assert frames.yaw_from_rotation(R) == pytest.approx(2.5)
     v_H = frames.heading_velocity(np.array([0.0, 1.0, 0.2]), math.pi / 2)
     np.testing.assert_allclose(v_H, [1.0, 0.0, 0.2], atol=1e-12)
+
+
+def test_yaw_from_quaternion_matches_the_rotation_matrix():
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    for rpy in ([0.1, -0.2, 2.9], [0.0, 0.0, -1.0], [0.3, 0.4, 0.5]):
+        R = RotationMatrix(RollPitchYaw(rpy))
+        q = R.ToQuaternion()
+        assert frames.yaw_from_quaternion_wxyz([q.w(), q.x(), q.y(), q.z()]) == pytest.approx(
+            frames.yaw_from_rotation(R.matrix()), abs=1e-12)
