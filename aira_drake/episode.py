@@ -1,6 +1,8 @@
 """Episode outcomes and results as plain records (one per `land.py` run or sweep row).
 
-Everything here is a pure function of logged data, so it is tested without Drake.
+Everything here is a pure function of logged data, so it is tested without Drake,
+except :class:`CrashWatch`, which asks the scene's FCL world (aira_drake.geometry)
+whether the drone touches a wall or an obstacle.
 """
 
 import dataclasses
@@ -8,7 +10,10 @@ import json
 import math
 from pathlib import Path
 
+import fcl
 import numpy as np
+
+from aira_drake.geometry import FLOOR_LABEL, STATION_GLASS_LABEL
 
 # The outcomes an episode can end in. Exceptions are bugs, never outcomes.
 OUTCOMES = (
@@ -16,7 +21,17 @@ OUTCOMES = (
     "off_pad",  # came to rest on a surface, but not on the pad (an honest miss)
     "timeout",  # still flying when the scenario's duration ran out
     "lost",  # guidance found no signal above the noise floor and gave up
+    "crashed",  # touched a wall, the ceiling or an obstacle (not the floor or the pad)
 )
+
+# Scene solids the drone may touch without crashing: it rests on them (touchdown).
+REST_LABELS = (FLOOR_LABEL, STATION_GLASS_LABEL)
+# m. The drone has crashed when its collision box comes this close to a wall or an
+# obstacle: "touching" with a margin for python-fcl's ~0.5 mm signed-distance accuracy
+# and for checking at the controller rate only (at 1 m/s the box moves 20 mm between
+# 50 Hz checks; the plant's contact stops it at the wall, so the sampled clearance
+# still reaches <= 0, this margin only catches grazing touches).
+CRASH_CLEARANCE_M = 1e-3
 
 
 @dataclasses.dataclass
@@ -36,6 +51,7 @@ class EpisodeResult:
     rig: str
     vehicle: str
     seed: int
+    crash_point_m: list | None = None  # the scene point touched, when crashed (W, m)
 
     @property
     def real_time_factor(self) -> float:
@@ -44,7 +60,8 @@ class EpisodeResult:
     def summary_line(self) -> str:
         err = "n/a" if self.landing_error_m is None else f"{100 * self.landing_error_m:.1f} cm"
         when = "n/a" if self.landing_time_s is None else f"{self.landing_time_s:.1f} s"
-        return (f"{self.outcome}: rig={self.rig} start={_fmt(self.start_position_m)} "
+        where = "" if self.crash_point_m is None else f" at {_fmt(self.crash_point_m)}"
+        return (f"{self.outcome}{where}: rig={self.rig} start={_fmt(self.start_position_m)} "
                 f"error={err} time={when} sim={self.sim_time_s:.1f} s "
                 f"wall={self.wall_time_s:.2f} s ({self.real_time_factor:.0f}x real time)")
 
@@ -82,8 +99,13 @@ def on_pad(p_W, station) -> bool:
             and abs(-s * dx + c * dy) <= 0.5 * station.pad_size[1])
 
 
-def classify_outcome(*, touched_down: bool, p_touchdown_W, station, lost: bool) -> str:
-    """The outcome of an episode that has ended (touchdown, loss, or time running out)."""
+def classify_outcome(*, touched_down: bool, p_touchdown_W, station, lost: bool,
+                     crash_point=None) -> str:
+    """The outcome of an episode that has ended (crash, touchdown, loss, or time running
+    out). A crash (``crash_point`` given, the scene point touched) ends the episode at
+    once, so it takes precedence."""
+    if crash_point is not None:
+        return "crashed"
     if touched_down:
         return "landed" if on_pad(p_touchdown_W, station) else "off_pad"
     if lost:
@@ -95,3 +117,51 @@ def landing_error_m(p_touchdown_W, station) -> float:
     """Horizontal distance from the pad centre (or the world origin without a station)."""
     centre = np.zeros(2) if station is None else np.asarray(station.position[:2], float)
     return float(np.linalg.norm(np.asarray(p_touchdown_W[:2], float) - centre))
+
+
+class CrashWatch:
+    """Whether the drone's collision box touches a wall, the ceiling or an obstacle.
+
+    One per episode: it remembers its last exact answer. ``contact_point`` runs
+    python-fcl's clearance query (SceneGeometry.clearance, ignoring the floor and the
+    pad glass: REST_LABELS); ``may_touch`` says, for the cost of a vector norm, whether
+    that query is needed at all. After an exact clearance d with the box centre at c,
+    the box in any orientation stays clear while its centre is within
+    d + r_in - R - CRASH_CLEARANCE_M of c (R: half the box diagonal, r_in: its smallest
+    half extent; the box holds the ball of radius r_in about its centre and lies in
+    the ball of radius R), so far from walls the drone is not queried again.
+
+    ``checks`` counts the exact queries (for benchmarks).
+    """
+
+    def __init__(self, geometry, collision_box_m, *, ignore: tuple[str, ...] = REST_LABELS,
+                 contact_m: float = CRASH_CLEARANCE_M):
+        half = 0.5 * np.asarray(collision_box_m, float)
+        self._geometry = geometry
+        self._shape = fcl.Box(*(2.0 * half))
+        self._slack_m = float(np.linalg.norm(half) - half.min()) + contact_m
+        self._ignore = tuple(ignore)
+        self._contact_m = contact_m
+        self._centre = np.zeros(3)  # p_WB of the last exact check
+        self._safe_m = -1.0  # m, the box stays clear within this distance of it
+        self.checks = 0
+
+    def may_touch(self, p_WB) -> bool:
+        """False when the box centred at p_WB is proven clear by the last exact check."""
+        if self._safe_m <= 0.0:
+            return True
+        dx, dy, dz = (np.asarray(p_WB, float) - self._centre).tolist()
+        return dx * dx + dy * dy + dz * dz >= self._safe_m * self._safe_m
+
+    def contact_point(self, R_WB, p_WB) -> np.ndarray | None:
+        """The scene point (W, m) the box at pose (R_WB, p_WB) touches, or None."""
+        X_WB = np.eye(4)
+        X_WB[:3, :3] = R_WB
+        X_WB[:3, 3] = p_WB
+        distance, nearest = self._geometry.clearance(self._shape, X_WB, ignore=self._ignore)
+        self.checks += 1
+        if distance <= self._contact_m:
+            self._safe_m = -1.0
+            return nearest
+        self._centre, self._safe_m = np.array(p_WB, float), distance - self._slack_m
+        return None

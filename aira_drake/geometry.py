@@ -38,6 +38,12 @@ SURFACE_EPSILON_M = 1e-4
 # triangles while a 30 x 30 x 3 m hall still gets cells of about 4 m.
 _ROOM_TARGET_CELLS = 150
 
+# Labels of the collision solids (SceneGeometry.collision_labels) that a drone may rest
+# on; the others are "room.walls", "room.ceiling", "boxes[i]" and "meshes[i]", the names
+# the optical surfaces use.
+FLOOR_LABEL = "room.floor"
+STATION_GLASS_LABEL = "station.glass"
+
 # Thickness of the solid slabs that stand for the room's faces in the FCL world, as a
 # fraction of the room size: thick enough that nothing can tunnel through in one step.
 _ROOM_SLAB_FRACTION = 0.5
@@ -183,8 +189,10 @@ class SceneGeometry:
                     size[k] = t
                     center = 0.5 * (lo + hi)
                     center[k] = (hi[k] if s > 0 else lo[k]) + s * 0.5 * t
-                    entries.append(_FclEntry(f"room[{k},{int(s)}]",
-                                             _fcl_object(fcl.Box(*size), p_WB=center), False))
+                    label = "room.walls" if k < 2 else ("room.ceiling" if s > 0
+                                                        else FLOOR_LABEL)
+                    entries.append(_FclEntry(label, _fcl_object(fcl.Box(*size), p_WB=center),
+                                             False))
         for i, box in enumerate(scene.boxes):
             R = _rotation_z_deg(box.yaw_deg)
             for v, f in _box_faces(box.center, box.size, R, room_cell_m, inward=False):
@@ -207,7 +215,7 @@ class SceneGeometry:
         if st is not None:
             size = [st.pad_size[0], st.pad_size[1], st.glass_thickness_m]
             center = np.asarray(st.position, float) - [0.0, 0.0, 0.5 * st.glass_thickness_m]
-            entries.append(_FclEntry("station.glass", _fcl_object(
+            entries.append(_FclEntry(STATION_GLASS_LABEL, _fcl_object(
                 fcl.Box(*size), _rotation_z_deg(st.yaw_deg), center), False))
 
         if verts:
@@ -285,17 +293,26 @@ class SceneGeometry:
         return np.asarray(hit) != -1
 
     # ------------------------------------------------------------------ collisions
-    def clearance(self, shape: fcl.CollisionGeometry, X_W: np.ndarray
-                  ) -> tuple[float, np.ndarray]:
+    @property
+    def collision_labels(self) -> list[str]:
+        """The label of each collision solid, e.g. "room.floor", "boxes[0]"."""
+        return [entry.label for entry in self._fcl]
+
+    def clearance(self, shape: fcl.CollisionGeometry, X_W: np.ndarray, *,
+                  ignore: tuple[str, ...] = ()) -> tuple[float, np.ndarray]:
         """Smallest distance from ``shape`` at pose X_W (4x4) to the scene, and the
         nearest scene point (m, world frame). The distance is <= 0 when touching or
-        penetrating (signed for boxes, room slabs and glass; 0 for mesh obstacles)."""
+        penetrating (signed for boxes, room slabs and glass; 0 for mesh obstacles).
+        Solids whose label is in ``ignore`` are left out (inf and NaNs if none is left).
+        """
         obj = _fcl_object(shape, np.asarray(X_W)[:3, :3], np.asarray(X_W)[:3, 3])
         best, best_p = math.inf, np.full(3, np.nan)
         # python-fcl's signed-distance path is only ~0.5 mm accurate for separated
         # primitives, the unsigned one exact to ~1e-7 m: ask the signed one only on
         # contact (the unsigned answer is then -1).
         for entry in self._fcl:
+            if entry.label in ignore:
+                continue
             d, p = self._distance(entry.obj, obj, signed=False)
             if d < 0.0 and not entry.is_mesh:
                 d, p = self._distance(entry.obj, obj, signed=True)
@@ -324,11 +341,15 @@ class SceneGeometry:
             return np.asarray(result.contacts[0].pos, float)
         return np.full(3, np.nan)  # touching within 1e-12 m but no contact reported
 
-    def in_collision(self, shape: fcl.CollisionGeometry, X_W: np.ndarray) -> bool:
-        """True when ``shape`` at pose X_W (4x4) touches or overlaps any scene solid."""
+    def in_collision(self, shape: fcl.CollisionGeometry, X_W: np.ndarray, *,
+                     ignore: tuple[str, ...] = ()) -> bool:
+        """True when ``shape`` at pose X_W (4x4) touches or overlaps any scene solid
+        whose label is not in ``ignore``."""
         obj = _fcl_object(shape, np.asarray(X_W)[:3, :3], np.asarray(X_W)[:3, 3])
         request = fcl.CollisionRequest()
         for entry in self._fcl:
+            if entry.label in ignore:
+                continue
             if fcl.collide(entry.obj, obj, request, fcl.CollisionResult()) > 0:
                 return True
         return False

@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
 from aira_drake import episode, frames, guidance, vehicle
+from aira_drake.geometry import SceneGeometry
 from aira_drake.scenario import Scenario, load_scenario_scene, resolved_start
 from systems import diagram as names
 from systems.diagram import MakeLandingDiagram
@@ -31,6 +32,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     """(EpisodeResult, logs) of one episode; logs as returned by episode_logs."""
     setup_start = time.perf_counter()
     scene = scene if scene is not None else load_scenario_scene(scenario)
+    geometry = geometry if geometry is not None else SceneGeometry.from_scene(scene)
     diagram = MakeLandingDiagram(scenario, meshcat, scene=scene, geometry=geometry)
     plant = diagram.GetSubsystemByName(names.PLANT)
     guide = diagram.GetSubsystemByName(names.GUIDANCE)
@@ -56,15 +58,28 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     highest_rest_z = half_height + REST_GAP_M + max(
         floor_z, scene.station.position[2] if scene.station is not None else floor_z)
     rest = {"since": None, "touchdown": None}
+    # Crashes: the collision box against walls, ceiling and obstacles at the flight
+    # controller's rate (the rate at which the drone could react), not every plant step.
+    watch = episode.CrashWatch(geometry, params.collision_box_m)
+    control_period = 1.0 / scenario.controller_rate_hz
+    crash = {"next_check": 0.0, "point": None}
 
     def monitor(root_context):
         if phase_port.Eval(guide_context)[0] == lost_index:
             return EventStatus.ReachedTermination(diagram, "lost")
         x = state_port.Eval(plant_context)
+        t = root_context.get_time()
+        if t >= crash["next_check"] - 1e-9:
+            crash["next_check"] = t + control_period
+            if watch.may_touch(x[4:7]):
+                point = watch.contact_point(frames.rotation_from_quaternion_wxyz(x[0:4]),
+                                            x[4:7])
+                if point is not None:
+                    crash["point"] = point
+                    return EventStatus.ReachedTermination(diagram, "crashed")
         if x[6] > highest_rest_z:
             rest["since"] = None
             return EventStatus.Succeeded()
-        t = root_context.get_time()
         p_WB, v_WB = x[4:7], x[10:13]
         support_z = floor_z
         if episode.on_pad(p_WB, scene.station):
@@ -89,7 +104,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     setup_time = time.perf_counter() - setup_start
 
     loop_start = time.perf_counter()
-    simulator.AdvanceTo(scenario.duration_s)
+    if crash["point"] is None:  # Initialize runs the monitor but ignores a termination
+        simulator.AdvanceTo(scenario.duration_s)
     wall_time = time.perf_counter() - loop_start
     sim_time = context.get_time()
 
@@ -107,7 +123,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     outcome = episode.classify_outcome(
         touched_down=touchdown is not None,
         p_touchdown_W=None if touchdown is None else touchdown[1],
-        station=scene.station, lost=lost)
+        station=scene.station, lost=lost, crash_point=crash["point"])
     result = episode.EpisodeResult(
         outcome=outcome,
         landing_error_m=(None if touchdown is None
@@ -118,7 +134,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         final_position_m=[float(v) for v in p_end],
         start_position_m=[float(v) for v in p_W0],
         scene=str(Path(scenario.scene_file).name), rig=scenario.rig,
-        vehicle=scenario.vehicle, seed=int(scenario.seed))
+        vehicle=scenario.vehicle, seed=int(scenario.seed),
+        crash_point_m=None if crash["point"] is None else [float(v) for v in crash["point"]])
     return result, episode_logs(diagram, context)
 
 
