@@ -8,7 +8,8 @@ from aira_drake import emitters as emitters_lib
 from aira_drake import guidance as guidance_lib
 from aira_drake import photodiode, rigs, vehicle
 from aira_drake.geometry import SceneGeometry
-from aira_drake.scenario import Scenario, load_scenario_scene, validate_scenario
+from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
+                                 validate_scenario)
 from systems.bulb import Bulb
 from systems.flight_controller import AddFlightController
 from systems.guidance import Guidance
@@ -110,7 +111,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
             tilt_port=servo.get_tilt_output_port(),
             phase_port=guide.get_phase_output_port(),
             phase_names=list(guidance_lib.PHASES),
-            full_scale_v=photodiode.saturation_voltage(scenario.photodiode))
+            full_scale_v=photodiode.saturation_voltage(scenario.photodiode),
+            p_start_W=resolved_start(scenario, scene)[0])
 
     diagram = builder.Build()
     diagram.set_name("aira_landing")

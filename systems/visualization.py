@@ -20,7 +20,9 @@ Everything that changes is sent with ``time_in_recording``, so a Meshcat recordi
 simulating) holds the whole run, and :func:`SaveHtmlReplay` writes it to one HTML file
 that plays it back without a server or a network. Meshcat animations change only
 transforms and properties, never geometry, so the path is drawn as many small line
-objects whose ``visible`` property is animated (see ``LandingOverlay``).
+objects whose ``visible`` property is animated (see ``LandingOverlay``). The pure numpy
+helpers (bar heights, colours, rotations, the camera poses) are in
+systems/visualization_helpers.py.
 
 Frames: W world (z up), B the drone body (x forward, y left, z up), H the head-up
 display (origin at the drone, axes turned so its labels face the camera), P a photodiode
@@ -55,9 +57,11 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from aira_drake.scene import Scene
 from systems.visualization_helpers import (
     BAR_FULL_HEIGHT_M,
+    DEFAULT_CAMERA_OFFSET_W,
     bar_heights,
     bar_offsets_H,
     camera_pose_W,
+    flight_camera_pose_W,
     hud_rotation,
     label_texture_png,
     pad_outline_W,
@@ -94,12 +98,13 @@ BAR_SATURATED_RGBA = (0.9, 0.05, 0.05, 1.0)
 PHASE_SPHERE_RADIUS_M = 0.025  # m
 PHASE_LABEL_HEIGHT_M = 0.05  # m, height of the text label quad
 PHASE_GAP_M = 0.06  # m, between the bar tops and the phase sphere
+# m, top of the head-up display above the drone origin: a camera framing the flight
+# keeps it in view.
+HUD_TOP_M = HUD_BASE_HEIGHT_M + BAR_FULL_HEIGHT_M + PHASE_GAP_M + PHASE_SPHERE_RADIUS_M
 
 TRAJECTORY_LINE_WIDTH_PX = 3.0  # WebGL may draw 1 px regardless
 DEFAULT_TRAJECTORY_PERIOD_S = 0.1  # s; the drone flies ~0.1-0.5 m/s, so 1-5 cm segments
 DEFAULT_MAX_TRAJECTORY_SEGMENTS = 3000  # 300 s of flight at the default period
-# Camera placed this far from the landing pad (W frame), looking at it.
-DEFAULT_CAMERA_OFFSET_W = (-1.6, -2.2, 1.3)  # m
 UNKNOWN_PHASE_LABEL = "unknown phase"
 
 
@@ -396,16 +401,20 @@ def AddLandingVisualization(builder, meshcat: Meshcat, *, scene_graph, plant, dr
                             readings_port, tilt_port, phase_port, phase_names: Sequence[str],
                             full_scale_v: float = 3.7, publish_period_s: float = 1 / 30,
                             trajectory_period_s: float = DEFAULT_TRAJECTORY_PERIOD_S,
-                            camera_offset_W=DEFAULT_CAMERA_OFFSET_W
+                            camera_offset_W=DEFAULT_CAMERA_OFFSET_W, p_start_W=None
                             ) -> LandingVisualization:
     """Adds MeshcatVisualizer (illustration role) and a LandingOverlay to ``builder``.
 
     ``readings_port`` (N,) [V], ``tilt_port`` (1,) [rad] and ``phase_port`` (1,) (phase
     index into ``phase_names``) are OutputPorts already in ``builder``; the drone pose is
-    taken from ``plant``'s body_poses output for ``drone_body``. ``camera_offset_W`` [m]
-    places the Meshcat camera that far from the landing pad (or the first emitter, or the
-    origin), looking at it, and hides Meshcat's world axes; pass None to leave the camera
-    and axes alone.
+    taken from ``plant``'s body_poses output for ``drone_body``.
+
+    Camera (Meshcat's world axes are hidden whenever it is placed): with ``p_start_W``
+    [m], the drone's start in W, it frames the whole flight, looking at the midpoint of
+    the pad and the start from a distance proportional to their separation
+    (visualization_helpers.flight_camera_pose_W; the HUD's labels face it). Without,
+    it sits ``camera_offset_W`` [m] from the landing pad (or the first emitter, or the
+    origin), looking at it. ``camera_offset_W=None`` leaves the camera and axes alone.
 
     To replay: call ``meshcat.StartRecording()`` before simulating and
     :func:`SaveHtmlReplay` after.
@@ -414,13 +423,19 @@ def AddLandingVisualization(builder, meshcat: Meshcat, *, scene_graph, plant, dr
     params.role = Role.kIllustration
     params.publish_period = publish_period_s
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    camera = None  # (camera position, target) [m] in W
+    hud_camera_offset_W = DEFAULT_CAMERA_OFFSET_W  # only its direction matters
+    if camera_offset_W is not None and p_start_W is not None:
+        camera = flight_camera_pose_W(scene, p_start_W, HUD_TOP_M)
+        hud_camera_offset_W = camera[0] - camera[1]
+    elif camera_offset_W is not None:
+        camera = camera_pose_W(scene, camera_offset_W)
+        hud_camera_offset_W = camera_offset_W
     overlay = builder.AddSystem(LandingOverlay(
         meshcat, scene=scene, photodiode_positions_B=photodiode_positions_B,
         photodiode_normals_B_fn=photodiode_normals_B_fn, phase_names=phase_names,
         full_scale_v=full_scale_v, publish_period_s=publish_period_s,
-        trajectory_period_s=trajectory_period_s,
-        camera_offset_W=camera_offset_W if camera_offset_W is not None
-        else DEFAULT_CAMERA_OFFSET_W))
+        trajectory_period_s=trajectory_period_s, camera_offset_W=hud_camera_offset_W))
     overlay.set_name("landing_overlay")
     body_poses = plant.get_body_poses_output_port()
     selector = builder.AddSystem(_BodyPoseSelector(body_poses.Allocate(), drone_body.index()))
@@ -430,8 +445,8 @@ def AddLandingVisualization(builder, meshcat: Meshcat, *, scene_graph, plant, dr
     builder.Connect(readings_port, overlay.GetInputPort("readings"))
     builder.Connect(tilt_port, overlay.GetInputPort("tilt"))
     builder.Connect(phase_port, overlay.GetInputPort("phase"))
-    if camera_offset_W is not None:
-        meshcat.SetCameraPose(*camera_pose_W(scene, camera_offset_W))
+    if camera is not None:
+        meshcat.SetCameraPose(*camera)
         # Meshcat's world triad would stand in the middle of the pad (at the origin in
         # the default scene) and hide the bulb.
         meshcat.SetProperty("/Axes", "visible", False)

@@ -1,9 +1,9 @@
 """Pure numpy helpers of the landing visualisation: bar heights, phase colours,
-rotations, the pad outline, the phase label texture and the camera pose.
+rotations, the pad outline, the phase label texture and the camera poses.
 
 No Drake systems and no Meshcat here: systems/visualization.py draws with these. The
-display constants they need (bar spacing and height, the saturation fraction, the
-pad outline lift, the phase palette) live here too and are imported from here.
+display constants they need (bar spacing and height, the saturation fraction, the pad
+outline lift, the phase palette, the cameras) live here too.
 
 Frames: W world (z up), H the head-up display (origin at the drone, axes turned so its
 labels face the camera), P a photodiode (z along its normal).
@@ -23,6 +23,17 @@ from aira_drake.scene import Scene
 PAD_OUTLINE_LIFT_M = 0.001  # m, above the glass top so the line is not hidden in it
 BAR_SPACING_M = 0.035  # m, centre to centre
 BAR_FULL_HEIGHT_M = 0.25  # m, drawn height of a full-scale reading
+
+# Cameras. Meshcat's viewer camera is a three.js PerspectiveCamera(75, aspect, 0.01, 100):
+# 75 deg vertical field of view (meshcat's viewer source, embedded in every replay).
+MESHCAT_VERTICAL_FOV_RAD = math.radians(75.0)
+# Camera placed this far from the landing pad (W frame), looking at it; picked by eye for
+# the default start 3 m along +x: from the -x -y side, atan(1.3 / 2.72) = 25 deg up.
+DEFAULT_CAMERA_OFFSET_W = (-1.6, -2.2, 1.3)  # m
+# flight_camera_pose_W: the flight's half extent fills at most this fraction of the half
+# view height (the rest is margin for perspective and the phase label's width).
+FLIGHT_FILL_FRACTION = 0.8
+FLIGHT_CAMERA_MIN_DISTANCE_M = 0.5  # m, a start on the pad still shows the drone whole
 
 # A reading at or above this fraction of full scale is drawn as saturated: the OPT101
 # output stops rising as it nears its swing limit (optics.md: V_S - 1.3 V minimum).
@@ -152,13 +163,50 @@ def label_texture_png(text: str, background_rgba, pixels_per_char: int = 28,
     return buffer.getvalue()
 
 
+def landing_point_W(scene: Scene) -> np.ndarray:
+    """(3,) m in W, what the cameras look at: the pad, else the first emitter, else the
+    origin."""
+    if scene.station is not None:
+        return np.asarray(scene.station.position, float)
+    if scene.emitters:
+        return np.asarray(scene.emitters[0].position, float)
+    return np.zeros(3)
+
+
 def camera_pose_W(scene: Scene, camera_offset_W) -> tuple[np.ndarray, np.ndarray]:
     """(camera position, target) [m] in W: the target is the pad, else the first
     emitter, else the origin; the camera sits ``camera_offset_W`` from it."""
-    if scene.station is not None:
-        target = np.asarray(scene.station.position, float)
-    elif scene.emitters:
-        target = np.asarray(scene.emitters[0].position, float)
-    else:
-        target = np.zeros(3)
+    target = landing_point_W(scene)
     return target + np.asarray(camera_offset_W, float), target
+
+
+def flight_camera_pose_W(scene: Scene, p_start_W, height_above_drone_m: float = 0.0
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, target) [m] in W that frame the whole flight: the landing point
+    (see landing_point_W) and the drone at its start ``p_start_W`` with what is drawn
+    up to ``height_above_drone_m`` above it (the head-up display).
+
+    The target is the midpoint of the landing point and that top point. The camera
+    looks at it from DEFAULT_CAMERA_OFFSET_W's direction turned about z by the azimuth
+    of the approach (landing point -> start), so every approach is seen as the default
+    one along +x is: from the right of the line landing point -> start, turned
+    atan(1.6 / 2.2) = 36 deg back towards the landing point, 25 deg above the horizon;
+    a start straight above the landing point keeps the default direction. The distance
+    d makes the half extent e (half the landing point -> top distance) fill
+    FLIGHT_FILL_FRACTION of the half view height, d = e / (FLIGHT_FILL_FRACTION
+    tan(fov / 2)), so it grows in proportion to the separation; at least
+    FLIGHT_CAMERA_MIN_DISTANCE_M.
+    """
+    pad = landing_point_W(scene)
+    top = np.asarray(p_start_W, float).reshape(3) + np.array([0.0, 0.0, height_above_drone_m])
+    span = top - pad
+    azimuth = math.atan2(span[1], span[0]) if math.hypot(span[0], span[1]) > 1e-6 else 0.0
+    c, s = math.cos(azimuth), math.sin(azimuth)
+    offset = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.asarray(
+        DEFAULT_CAMERA_OFFSET_W, float)
+    half_extent = 0.5 * float(np.linalg.norm(span))
+    distance = max(half_extent / (FLIGHT_FILL_FRACTION
+                                  * math.tan(0.5 * MESHCAT_VERTICAL_FOV_RAD)),
+                   FLIGHT_CAMERA_MIN_DISTANCE_M)
+    target = 0.5 * (pad + top)
+    return target + distance * offset / np.linalg.norm(offset), target

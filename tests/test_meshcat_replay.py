@@ -1,9 +1,11 @@
-"""A short landing-like run recorded into a self-contained HTML replay, rendered by
-headless Chromium and checked from the screenshot.
+"""Landing runs recorded into self-contained HTML replays, rendered by headless Chromium
+and checked from the screenshots.
 
-The diagram is a stand-in for the real one: a free box "drone" thrown over a welded
-floor with a translucent pad, readings/tilt/phase from trajectory sources. Chromium is
-required (CI installs it); set AIRA_ALLOW_NO_CHROMIUM=1 to skip where it is missing.
+Most tests use a stand-in diagram: a free box "drone" thrown over a welded floor with a
+translucent pad, readings/tilt/phase from trajectory sources. The last one records a
+real short episode through simulate_episode (MakeLandingDiagram's own visualisation and
+camera). Chromium is required (CI installs it); set AIRA_ALLOW_NO_CHROMIUM=1 to skip
+where it is missing.
 """
 
 import base64
@@ -26,7 +28,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from aira_drake import guidance
+from aira_drake.scenario import Scenario
 from aira_drake.scene import Emitter, Scene, Station
+from systems import scene_plant
+from systems.episode_runner import simulate_episode
 from systems.visualization import AddLandingVisualization, SaveHtmlReplay
 from systems.visualization_helpers import PHASE_PALETTE
 
@@ -43,6 +49,9 @@ CHROMIUM_FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+    # Without it Chromium 156 (Debian 12) sometimes never ends the virtual time budget on
+    # these WebGL pages and hangs until the timeout (2 of 6 tries here; 0 of 12 with it).
+    "--run-all-compositor-stages-before-draw",
 ]
 VIRTUAL_TIME_BUDGET_MS = 6000  # > the 1 s animation plus loading and WebGL drawing
 CHROMIUM_TIMEOUT_S = 180
@@ -188,3 +197,61 @@ def test_replay_renders_the_run_in_headless_chromium(replay_html, tmp_path):
     rows_mid, rows_end = (np.nonzero(hue_mask(i, DRONE_RGBA, 8.0))[0] for i in (mid, end))
     assert len(rows_mid) > 100 and len(rows_end) > 100
     assert rows_end.mean() > rows_mid.mean() + 15, (rows_mid.mean(), rows_end.mean())
+
+
+# The real episode: arpd3 from 0.4 m off the pad, 1 m above it; lands in ~7.4 s of
+# simulated time (~2 s of wall time).
+REAL_SCENARIO = dict(rig="arpd3", start=[0.4, 0.0, 1.1], seed=2)
+REAL_MID_S = 1.0  # s, in "arpd" (until ~2.2 s): the drone still at its start height
+
+
+def scene_colour_masks(image):
+    """(glass, grey) pixel masks for the colours systems/scene_plant.py draws with.
+
+    The glass is translucent (alpha 0.35) over the grey floor: a pale blue of hue ~213
+    deg and saturation ~0.2 before lighting (~0.12 as rendered). The floor and the room
+    are grey: no saturation at all.
+    """
+    glass_rgba = np.asarray(scene_plant.GLASS_RGBA, float)
+    floor_rgb = np.asarray(scene_plant.FLOOR_RGBA[:3], float)
+    over_floor = glass_rgba[3] * glass_rgba[:3] + (1 - glass_rgba[3]) * floor_rgb
+    glass = hue_mask(image, over_floor, hue_tol_deg=12.0, min_saturation=0.06)
+    hsv = np.asarray(Image.fromarray((image * 255).astype(np.uint8)).convert("HSV"), float)
+    grey = (hsv[..., 1] < 0.03 * 255) & (hsv[..., 2] > 0.3 * 255) & (hsv[..., 2] < 0.9 * 255)
+    return glass, grey
+
+
+def test_real_episode_replay_draws_the_scene_and_frames_the_flight(tmp_path):
+    chromium = chromium_or_skip()
+    html = tmp_path / "real.html"
+    result, _ = simulate_episode(Scenario(**REAL_SCENARIO), meshcat=Meshcat(), html_path=html)
+    assert result.outcome == "landed", result.phases
+    t_landed = next(t for t, name in result.phases if name == "landed")
+    assert REAL_MID_S < result.phases[1][0]  # still in the first phase ("arpd")
+    images = {}
+    for label, t in (("mid", REAL_MID_S), ("end", 0.5 * (t_landed + result.sim_time_s))):
+        seeked = with_seek(html, tmp_path / f"{label}.html", t)
+        images[label] = screenshot(chromium, seeked, tmp_path / f"real_{label}.png",
+                                   tmp_path / f"profile_real_{label}")
+
+    height = images["mid"].shape[0]
+    for image in images.values():
+        assert image.shape == (600, 800, 3)
+        assert image.mean(axis=-1).std() > 0.05  # not a blank page
+        glass, grey = scene_colour_masks(image)
+        assert 0.3 < grey.mean() < 0.95, grey.mean()  # floor and room
+        # The 20 x 25 cm pad is framed, not a speck: ~0.5 % of the image from the
+        # flight camera (0.05 % from the old fixed camera 2.9 m from the pad).
+        assert 0.003 < glass.mean() < 0.05, glass.mean()
+        assert np.median(np.nonzero(glass)[0]) > 0.5 * height  # the pad low in the view
+
+    # The head-up display rides on the drone: in the upper half of the view at its start
+    # height (the "arpd" colour), next to the pad after landing ("landed").
+    arpd = PHASE_PALETTE[guidance.PHASES.index("arpd")]
+    landed = PHASE_PALETTE[guidance.PHASES.index("landed")]
+    rows_mid = np.nonzero(hue_mask(images["mid"], arpd, 8.0))[0]
+    rows_end = np.nonzero(hue_mask(images["end"], landed, 8.0))[0]
+    assert len(rows_mid) > 200 and len(rows_end) > 200, (len(rows_mid), len(rows_end))
+    assert np.median(rows_mid) < 0.5 * height, np.median(rows_mid)
+    assert np.median(rows_end) > np.median(rows_mid) + 100, (np.median(rows_mid),
+                                                             np.median(rows_end))

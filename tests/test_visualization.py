@@ -161,6 +161,34 @@ def test_camera_target_is_pad_then_emitter_then_origin():
     np.testing.assert_allclose(target, [0, 0, 0])
 
 
+def test_flight_camera_frames_the_pad_and_the_start_from_the_approach_side():
+    scene = Scene(station=Station(position=[1.0, 2.0, 0.1]))
+    hud_m = 0.5
+    # Meshcat's 75 deg vertical field of view; the half extent fills 80 % of half of it.
+    metres_per_distance = 0.8 * math.tan(math.radians(37.5))
+    default = np.array([-1.6, -2.2, 1.3]) / np.linalg.norm([-1.6, -2.2, 1.3])
+    # Start 3 m along +x, 1 m above the pad: the default view direction, looking at the
+    # midpoint of the pad and the top of the HUD above the start.
+    cam, target = helpers.flight_camera_pose_W(scene, [4.0, 2.0, 1.1], hud_m)
+    np.testing.assert_allclose(target, [2.5, 2.0, 0.85])
+    half_extent = 0.5 * math.sqrt(3.0**2 + 1.5**2)
+    np.testing.assert_allclose(cam - target, half_extent / metres_per_distance * default)
+    # Start along +y: the same view turned 90 deg about z, (x, y) -> (-y, x).
+    cam, target = helpers.flight_camera_pose_W(scene, [1.0, 5.0, 1.1], hud_m)
+    turned = np.array([2.2, -1.6, 1.3]) / np.linalg.norm([2.2, -1.6, 1.3])
+    np.testing.assert_allclose((cam - target) / np.linalg.norm(cam - target), turned)
+    # The distance is proportional to the separation.
+    near, far = (np.linalg.norm(np.subtract(*helpers.flight_camera_pose_W(scene, p)))
+                 for p in ([4.0, 2.0, 0.1], [7.0, 2.0, 0.1]))
+    assert near == pytest.approx(1.5 / metres_per_distance)
+    assert far == pytest.approx(2.0 * near)
+    # A start on the pad: the default direction at the minimum distance.
+    cam, target = helpers.flight_camera_pose_W(scene, [1.0, 2.0, 0.1])
+    np.testing.assert_allclose(target, [1.0, 2.0, 0.1])
+    np.testing.assert_allclose(cam - target,
+                               helpers.FLIGHT_CAMERA_MIN_DISTANCE_M * default)
+
+
 def test_label_texture_is_dark_text_on_the_phase_colour():
     png = helpers.label_texture_png("descend", (1.0, 0.55, 0.0, 1.0))
     image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float)
