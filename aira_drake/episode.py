@@ -52,6 +52,8 @@ class EpisodeResult:
     vehicle: str
     seed: int
     crash_point_m: list | None = None  # the scene point touched, when crashed (W, m)
+    # s, times at which guidance saw the line-of-sight jump and stopped to reorient
+    los_jumps_s: list = dataclasses.field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:

@@ -66,6 +66,7 @@ from aira_drake.light_estimates import (arpd_direction_H, arpd_gradient_H,  # no
                                         sweep_background_v, tilt_rate_rad_s,
                                         window_slope, wrap_angle)
 from aira_drake.rigs import Rig, horizontal_direction_B, validate_rig
+from aira_drake.trend_break import TrendBreakState, trend_break_step
 
 PHASES: tuple[str, ...] = ("yaw_sweep", "face_max", "tilt_sweep", "advance", "arpd",
                            "descend", "landed", "lost")
@@ -77,6 +78,12 @@ HALF_PI = 0.5 * math.pi
 @dataclasses.dataclass
 class GuidanceParams:
     """Tuning of the laws, for a palm-sized drone flying at about 1 m."""
+
+    # Paper, "Reorienting Towards Landing Station": while advancing, a jump of the
+    # intensity above its polynomial trend means the drone has come into line of sight
+    # of the bulb (an opening reached): stop and sweep yaw and tilt again.
+    # (aira_drake.trend_break holds the detector and its tuning.)
+    detect_los_jump: bool = True
 
     # --- Motion ---------------------------------------------------------------
     # m/s, advance speed: indoors, small drones fly 0.5-1 m/s; slow enough that the
@@ -223,6 +230,8 @@ class GuidanceState:
     dim_since_s: float = math.nan
     # The tilt sweep checks for light under the drone after a yaw sweep without contrast.
     overhead_probe: bool = False
+    trend: TrendBreakState = TrendBreakState()  # the jump detector, reset per phase
+    los_jumps: tuple = ()  # s, times at which a line-of-sight jump stopped an advance
 
 
 @dataclasses.dataclass(frozen=True)
@@ -281,7 +290,7 @@ def _enter(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceSta
         substage=0, sweep_x_rad=np.zeros(0), sweep_v=np.zeros(0), sweep_start_rad=math.nan,
         leg_goal_m=math.inf, leg_travel_m=0.0, window_t=np.zeros(0), window_v=np.zeros(0), peak_level_v=0.0,
         stall_since_s=math.nan, switch_since_s=math.nan, equal_since_s=math.nan,
-        dim_since_s=math.nan, overhead_probe=False)
+        dim_since_s=math.nan, overhead_probe=False, trend=TrendBreakState())
     cleared.update(changes)
     return dataclasses.replace(state, phase=phase, phase_t0_s=t,
                                history=state.history + ((phase, t),), **cleared)
@@ -484,6 +493,13 @@ def _step_advance(rig, params, roles, s, obs):
         stall_since_s=_timer(s.stall_since_s, full and mean < peak - drop, t),
         switch_since_s=_timer(s.switch_since_s, _switch_to_array(params, roles, s), t),
         dim_since_s=_timer(s.dim_since_s, full and mean < floor, t))
+    if params.detect_los_jump and roles.law in ("aira", "mpd"):
+        trend, jump = trend_break_step(s.trend, t, float(obs.v[roles.single]))
+        s = dataclasses.replace(s, trend=trend)
+        if jump is not None:
+            nxt = _enter(s, "yaw_sweep", t, tilt_cmd_rad=params.sweep_tilt_rad,
+                         los_jumps=s.los_jumps + (t,))
+            return nxt, _command(params, nxt, obs)
     nxt = _advance_transition(params, roles, s, obs)
     if nxt is not None:
         return nxt, _command(params, nxt, obs)

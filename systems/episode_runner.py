@@ -135,7 +135,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         start_position_m=[float(v) for v in p_W0],
         scene=str(Path(scenario.scene_file).name), rig=scenario.rig,
         vehicle=scenario.vehicle, seed=int(scenario.seed),
-        crash_point_m=None if crash["point"] is None else [float(v) for v in crash["point"]])
+        crash_point_m=None if crash["point"] is None else [float(v) for v in crash["point"]],
+        los_jumps_s=[float(t) for t in guide.law_state(guide_context).los_jumps])
     return result, episode_logs(diagram, context)
 
 

@@ -111,6 +111,10 @@ class Guidance(LeafSystem):
         state.get_mutable_abstract_state(self._memory_index).set_value(
             _Memory(new_memory, command))
 
+    def law_state(self, context) -> guidance.GuidanceState:
+        """The guidance law's memory (phase history, line-of-sight jumps, ...)."""
+        return context.get_abstract_state(self._memory_index).get_value().state
+
     def _command(self, context) -> guidance.Command:
         return context.get_abstract_state(self._memory_index).get_value().command
 

@@ -68,6 +68,7 @@ class Flight:
     phases: list  # phase names in order of entry
     trajectory: np.ndarray  # (T, 5) x, y, z, yaw, tilt after each step
     step_phases: list  # phase after each step
+    los_jumps: tuple = ()  # s, line-of-sight jumps the law detected
 
     @property
     def landing_error_m(self):
@@ -109,7 +110,7 @@ def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=No
             outcome = "landed"
             break
     return Flight(outcome, t, p, [name for name, _ in state.history], np.array(traj),
-                  step_phases)
+                  step_phases, state.los_jumps)
 
 
 def first_index(phases, name):
@@ -220,6 +221,7 @@ def test_aira_lands_within_10_cm_in_the_papers_phase_order(distance_m):
                  t_max_s=90.0)
     assert flight.outcome == "landed", flight.phases
     assert flight.landing_error_m < 0.10
+    assert flight.los_jumps == ()  # the NLOS jump detector must not fire in line of sight
     order = [first_index(flight.phases, name)
              for name in ("yaw_sweep", "tilt_sweep", "advance", "arpd", "descend", "landed")]
     assert None not in order and order == sorted(order), flight.phases

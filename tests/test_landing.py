@@ -29,6 +29,7 @@ def test_aira_lands_within_10_cm_in_los_hall(distance_m, height_m, bearing_deg, 
     result = land("aira", start, yaw_deg)
     assert result.outcome == "landed", result.summary_line()
     assert result.landing_error_m < 0.10
+    assert result.los_jumps_s == []  # no line-of-sight jump in line of sight
     phases = [name for _, name in result.phases]
     # The paper's order: sweep yaw, sweep tilt, advance, array (ArPD) leg, descend.
     order = [phases.index(p) for p in ("yaw_sweep", "tilt_sweep", "advance", "arpd",
