@@ -13,6 +13,7 @@ import colorsys
 import os
 import re
 import shutil
+import signal
 import subprocess
 
 import numpy as np
@@ -54,7 +55,11 @@ CHROMIUM_FLAGS = [
     "--run-all-compositor-stages-before-draw",
 ]
 VIRTUAL_TIME_BUDGET_MS = 6000  # > the 1 s animation plus loading and WebGL drawing
-CHROMIUM_TIMEOUT_S = 180
+# s per attempt. Headless Chromium now and then never finishes a virtual-time page
+# (a browser flake, not the replay's: the same file renders on the next try), so a hung
+# attempt is killed and retried with a fresh profile.
+CHROMIUM_TIMEOUT_S = 60
+CHROMIUM_ATTEMPTS = 3
 
 
 def normals_B(tilt_rad):
@@ -120,14 +125,27 @@ def chromium_or_skip():
 
 
 def screenshot(chromium, html_path, png_path, user_data_dir):
-    command = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={user_data_dir}",
-               f"--screenshot={png_path}", "--window-size=800,600",
-               f"--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}", html_path.as_uri()]
-    result = subprocess.run(command, capture_output=True, text=True,
-                            timeout=CHROMIUM_TIMEOUT_S)
+    stderr = ""
+    for attempt in range(CHROMIUM_ATTEMPTS):
+        command = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={user_data_dir}_{attempt}",
+                   f"--screenshot={png_path}", "--window-size=800,600",
+                   f"--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}", html_path.as_uri()]
+        # Its own process group, so a hung browser goes with all its child processes.
+        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True, start_new_session=True)
+        try:
+            _, err = proc.communicate(timeout=CHROMIUM_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            stderr = f"attempt {attempt + 1} timed out after {CHROMIUM_TIMEOUT_S} s"
+            continue
+        stderr = f"rc={proc.returncode}\n{err[-3000:]}"
+        if png_path.is_file():
+            break
     if os.environ.get("AIRA_KEEP_SCREENSHOTS"):
         shutil.copy(png_path, os.environ["AIRA_KEEP_SCREENSHOTS"] + "_" + png_path.name)
-    assert png_path.is_file(), f"no screenshot; rc={result.returncode}\n{result.stderr[-3000:]}"
+    assert png_path.is_file(), f"no screenshot after {CHROMIUM_ATTEMPTS} attempts; {stderr}"
     return np.asarray(Image.open(png_path).convert("RGB"), float) / 255.0
 
 
