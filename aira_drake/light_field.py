@@ -23,22 +23,33 @@ NORMAL_MODES = ("down", "side")
 
 
 def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
-                     bounces: int = 0) -> dict:
+                     bounces: int = 0, cache_dir=None, scene_hash: str | None = None
+                     ) -> dict:
     """Irradiance (W/m^2) on an ideal cosine receiver at p_W with normal n_W.
 
     Returns {"direct_w_m2": float, "reflected_w_m2": [per bounce], "total_w_m2": float}.
-    Reflections are not implemented yet: ``bounces > 0`` raises NotImplementedError.
+    ``bounces`` K > 0 adds the diffuse reflections of orders 1..K
+    (reflections.ReflectionModel, default settings, the reference gather over every
+    patch); ``cache_dir`` holds its per-scene precomputation (None: not cached) and
+    ``scene_hash`` (scene.scene_content_hash) enters the cache key. With bounces 0,
+    ``reflected_w_m2`` is [].
     """
     if bounces < 0:
         raise ValueError(f"bounces must be >= 0, got {bounces}")
-    if bounces > 0:
-        raise NotImplementedError("reflections (--bounces > 0) are not implemented yet; "
-                                  "only the direct term is available")
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters_mod.emitters_from_scene(scene)
-    direct = float(direct_irradiance(geometry, sources, np.asarray(p_W, float)[None, :],
-                                     np.asarray(n_W, float)[None, :], fov_deg=fov_deg)[0])
+    p = np.asarray(p_W, float)[None, :]
+    n = np.asarray(n_W, float)[None, :]
+    direct = float(direct_irradiance(geometry, sources, p, n, fov_deg=fov_deg)[0])
     reflected: list[float] = []
+    if bounces > 0:
+        from aira_drake import reflections
+
+        model = reflections.ReflectionModel.build(
+            geometry, sources, reflections.ReflectionSettings(bounces=bounces),
+            cache_dir=cache_dir, scene_hash=scene_hash)
+        reflected = [float(e) for e in
+                     model.reflected_irradiance_reference(p, n, fov_deg=fov_deg)[:, 0]]
     return {"direct_w_m2": direct, "reflected_w_m2": reflected,
             "total_w_m2": direct + sum(reflected)}
 

@@ -1,9 +1,13 @@
-"""Direct irradiance at one point of a scene, for an ideal cosine receiver.
+"""Irradiance at one point of a scene, for an ideal cosine receiver.
 
-    python scripts/irradiance.py scenes/los_hall.yaml --at 0.5 0 1.1 --normal 0 0 -1 --json
+    python scripts/irradiance.py scenes/los_hall.yaml --at 0.5 0 1.1 --normal 0 0 -1 \
+        --bounces 3 --json
 
-prints {"direct_w_m2": ..., "reflected_w_m2": [], "total_w_m2": ...}. Reflections
-(--bounces > 0) are not implemented yet and exit with status 2.
+prints {"direct_w_m2": ..., "reflected_w_m2": [order 1, ..., order K], "total_w_m2":
+direct + sum of the orders}. The default --bounces 0 gives the direct light alone and
+"reflected_w_m2": []. Diffuse reflections (aira_drake.reflections) need a per-scene
+precomputation (under a minute for los_hall), cached in --cache-dir (default
+.cache/reflections in the repository) and keyed by the scene's content.
 """
 
 import argparse
@@ -13,7 +17,8 @@ import sys
 import _paths  # noqa: F401  (repo root on sys.path)
 
 from aira_drake.light_field import point_irradiance
-from aira_drake.scene import SceneError, load_scene
+from aira_drake.reflections import default_cache_dir
+from aira_drake.scene import SceneError, load_scene, scene_content_hash
 
 
 def main(argv=None) -> int:
@@ -24,7 +29,10 @@ def main(argv=None) -> int:
     parser.add_argument("--normal", nargs=3, type=float, required=True,
                         metavar=("NX", "NY", "NZ"), help="receiver normal, world frame")
     parser.add_argument("--bounces", type=int, default=0,
-                        help="diffuse reflection orders (not implemented yet: 0 only)")
+                        help="diffuse reflection orders K (default 0: direct light only)")
+    parser.add_argument("--cache-dir", default=None,
+                        help="reflection precomputation cache (default "
+                             ".cache/reflections in the repository)")
     parser.add_argument("--fov-deg", type=float, default=90.0,
                         help="receiver field of view, deg from the normal")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -33,19 +41,22 @@ def main(argv=None) -> int:
         parser.error("--normal must have non-zero length")
     try:
         scene = load_scene(args.scene)
-        result = point_irradiance(scene, args.at, args.normal, fov_deg=args.fov_deg,
-                                  bounces=args.bounces)
+        result = point_irradiance(
+            scene, args.at, args.normal, fov_deg=args.fov_deg, bounces=args.bounces,
+            cache_dir=args.cache_dir or default_cache_dir(),
+            scene_hash=scene_content_hash(args.scene) if args.bounces > 0 else None)
     except SceneError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (NotImplementedError, ValueError) as e:
+    except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"direct {result['direct_w_m2']:.6g} W/m^2, total {result['total_w_m2']:.6g} "
-              f"W/m^2 at {args.at} m, normal {args.normal}")
+        orders = ", ".join(f"{e:.6g}" for e in result["reflected_w_m2"])
+        print(f"direct {result['direct_w_m2']:.6g} W/m^2, reflected [{orders}] W/m^2, "
+              f"total {result['total_w_m2']:.6g} W/m^2 at {args.at} m, normal {args.normal}")
     return 0
 
 

@@ -75,13 +75,59 @@ def test_irradiance_matches_default_scene_with_paper_bulb():
     assert out["direct_w_m2"] == pytest.approx(expected, rel=5e-3)
 
 
-def test_irradiance_human_line_and_bounces_not_implemented():
+def barry_first_bounce(scene, p, n, cell_m=0.05) -> float:
+    """Independent first-bounce quadrature (Barry et al. 1993, optics.md): every room
+    face on a cell_m grid, E0 from the direct transport, rho E0 / pi cos(beta)
+    cos(psi) / d^2 dA, no patches, no polygon kernel."""
+    from aira_drake.geometry import SceneGeometry
+    from aira_drake.transport import direct_irradiance
+
+    geometry = SceneGeometry.from_scene(scene, room_cell_m=cell_m)
+    y = geometry.mesh.triangles_center
+    ny = geometry.mesh.face_normals
+    area = geometry.mesh.area_faces
+    E0 = direct_irradiance(geometry, emitters.emitters_from_scene(scene), y, ny)
+    d = np.asarray(p, float) - y
+    d2 = (d * d).sum(1)
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    cos_b = np.maximum((d * ny).sum(1), 0.0) / np.sqrt(d2)
+    cos_p = np.maximum(-(d @ n), 0.0) / np.sqrt(d2)
+    return float((geometry.reflectance * E0 / math.pi * cos_b * cos_p / d2 * area).sum())
+
+
+def test_irradiance_bounces_per_order(tmp_path):
+    # tilted up: sees the ceiling the order-2 source (pointing up) lights
+    at, normal = (1.0, 0.5, 1.2), (0.6, 0.0, 0.8)
+    cache = tmp_path / "cache"
+    proc = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
+                      "--bounces", 2, "--cache-dir", cache, "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    direct, orders = out["direct_w_m2"], out["reflected_w_m2"]
+    assert len(orders) == 2 and all(e > 0.0 for e in orders)
+    assert out["total_w_m2"] == pytest.approx(direct + sum(orders), rel=1e-12)
+    assert direct == irradiance_json(LAMBERTIAN, at, normal)["direct_w_m2"]
+    # order 1 against an independent quadrature over the room's faces
+    scene = sc.load_scene(LAMBERTIAN)
+    assert orders[0] == pytest.approx(barry_first_bounce(scene, at, normal), rel=0.02)
+    # the precomputation went to the cache and is reused, with the same answer
+    assert len(list(cache.glob("reflections-*.npz"))) == 1
+    again = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
+                       "--bounces", 2, "--cache-dir", cache, "--json")
+    assert json.loads(again.stdout) == out
+    human = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
+                       "--bounces", 2, "--cache-dir", cache)
+    assert human.returncode == 0 and "reflected [" in human.stdout
+    assert f"{orders[0]:.6g}" in human.stdout
+
+
+def test_irradiance_human_line_and_bad_bounces():
     proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1)
     assert proc.returncode == 0 and "W/m^2" in proc.stdout and "direct" in proc.stdout
     proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1,
-                      "--bounces", 2, "--json")
+                      "--bounces", -1, "--json")
     assert proc.returncode == 2
-    assert "not implemented" in proc.stderr and proc.stdout == ""
+    assert "bounces must be >= 0" in proc.stderr and proc.stdout == ""
     assert "Traceback" not in proc.stderr
 
 
