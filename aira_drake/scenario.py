@@ -35,6 +35,11 @@ class Scenario:
     # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
     guidance_rate_hz: float = 25.0
     bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode
+    # Diffuse wall reflections up to this order join the direct light at the photodiodes
+    # (aira_drake.reflections; the per-scene precomputation is cached on disk under
+    # .cache/reflections, keyed by the scene's content). 0 = direct light only, the
+    # default while the LOS regression is calibrated on direct light; NLOS needs >= 1.
+    reflection_bounces: int = 0
     photodiode: Opt101Params = dataclasses.field(default_factory=Opt101Params)
     adc: AdcParams = dataclasses.field(default_factory=AdcParams)
     servo: ServoParams = dataclasses.field(default_factory=ServoParams)
@@ -71,6 +76,8 @@ def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
             raise SceneError(file, name, f"must be > 0, got {getattr(scenario, name)}")
     if scenario.bulb_power_scale < 0:
         raise SceneError(file, "bulb_power_scale", "must be >= 0")
+    if scenario.reflection_bounces < 0:
+        raise SceneError(file, "reflection_bounces", "must be >= 0")
 
 
 def resolved_start(scenario: Scenario, scene) -> tuple[np.ndarray, float]:

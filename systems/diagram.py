@@ -8,8 +8,10 @@ from aira_drake import emitters as emitters_lib
 from aira_drake import guidance as guidance_lib
 from aira_drake import photodiode, rigs, vehicle
 from aira_drake.geometry import SceneGeometry
+from aira_drake.reflections import ReflectionModel, ReflectionSettings, default_cache_dir
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_scenario)
+from aira_drake.scene import scene_content_hash
 from systems.bulb import Bulb
 from systems.flight_controller import AddFlightController
 from systems.guidance import Guidance
@@ -35,11 +37,13 @@ LOG_PHASE = "log_phase"
 LOG_TILT = "log_tilt"
 
 
-def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry=None):
+def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry=None,
+                       reflections=None):
     """Builds the closed-loop landing Diagram for `scenario` (not mutated).
 
-    `scene` and `geometry` may be passed when the caller already built them (a sweep
-    reuses one SceneGeometry); otherwise they are loaded from scenario.scene_file.
+    `scene`, `geometry` and `reflections` (a ReflectionModel) may be passed when the
+    caller already built them (a sweep reuses them); otherwise they are loaded from
+    scenario.scene_file, the reflections only when scenario.reflection_bounces > 0.
     With a Meshcat instance, the room, pad, drone, photodiodes, trajectory, phase and
     readings are drawn (systems.visualization).
     """
@@ -66,7 +70,12 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     bulb = builder.AddSystem(Bulb([scenario.bulb_power_scale * e.radiant_power_w
                                    for e in emitters]))
     bulb.set_name(BULB)
-    transport = builder.AddSystem(LightTransport(geometry, emitters, rig, scenario.photodiode))
+    if reflections is None and scenario.reflection_bounces > 0:
+        reflections = ReflectionModel.build(
+            geometry, emitters, ReflectionSettings(bounces=scenario.reflection_bounces),
+            cache_dir=default_cache_dir(), scene_hash=scene_content_hash(scenario.scene_file))
+    transport = builder.AddSystem(LightTransport(geometry, emitters, rig, scenario.photodiode,
+                                                 reflections))
     transport.set_name(TRANSPORT)
     num_pd = len(rig.mounts)
     pds = builder.AddSystem(PhotodiodeArray(num_pd, scenario.photodiode, scenario.adc))

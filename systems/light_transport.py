@@ -9,9 +9,10 @@ from aira_drake import frames, photodiode, rigs, transport
 class LightTransport(LeafSystem):
     """Effective irradiance at each photodiode of the rig, from the drone's pose.
 
-    Direct light with occlusion by the scene and the pad glass (aira_drake.transport);
-    the photodiodes' angular response and field of view are applied here, so the output
-    is the power per unit active area that reaches each detector.
+    Direct light with occlusion by the scene and the pad glass (aira_drake.transport),
+    plus the diffuse wall reflections of a ReflectionModel when one is given
+    (aira_drake.reflections); the photodiodes' angular response and field of view are
+    applied here, so the output is the power per unit active area reaching each detector.
 
     .. pydrake_system::
 
@@ -29,8 +30,9 @@ class LightTransport(LeafSystem):
     effective_irradiance: (n_photodiodes,) W/m^2.
     """
 
-    def __init__(self, geometry, emitters, rig, photodiode_params):
+    def __init__(self, geometry, emitters, rig, photodiode_params, reflections=None):
         super().__init__()
+        self._reflections = reflections
         self._geometry = geometry
         self._emitters = list(emitters)
         self._nominal_power = np.array([e.radiant_power_w for e in self._emitters])
@@ -74,4 +76,8 @@ class LightTransport(LeafSystem):
             self._geometry, self._emitters, p_WP, n_W,
             fov_deg=self._pd_params.fov_deg, angular_response=self._response,
             emitter_power_scale=scale)
+        if self._reflections is not None:
+            E = E + self._reflections.reflected_irradiance(
+                p_WP, n_W, fov_deg=self._pd_params.fov_deg, angular_response=self._response,
+                emitter_power_scale=scale).sum(axis=0)
         output.SetFromVector(E)
