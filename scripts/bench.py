@@ -1,9 +1,14 @@
-"""Benchmarks: real-time factor of the default landing, on one core.
+"""Benchmarks, on one core.
 
     python scripts/bench.py [--repeats 3] [--json out/bench.json]
 
-Prints the median (and range) of simulated seconds per wall second over the repeats,
-with the simulation loop timed alone (diagram set-up is reported separately).
+1. Real-time factor of the default landing (median and range of simulated seconds per
+   wall second over the repeats; the simulation loop timed alone, set-up separately).
+2. The same for an NLOS episode: the door scene (nlos_env4), AIRA rig, 3 reflection
+   bounces.
+3. The reflections' per-scene precomputation for nlos_env4 into an empty cache, and the
+   error of the fast (cached irradiance volume) gather against the brute-force gather
+   over every patch at random receivers.
 """
 
 import argparse
@@ -12,10 +17,21 @@ import os
 import statistics
 import sys
 
+import tempfile
+import time
+
+import numpy as np
+
 import _paths  # noqa: F401
 
+from aira_drake import emitters
+from aira_drake.geometry import SceneGeometry
+from aira_drake.reflections import ReflectionModel, ReflectionSettings
 from aira_drake.scenario import Scenario
+from aira_drake.scene import load_scene, point_inside_box
 from systems.episode_runner import run_episode
+
+DOOR_SCENE = _paths.REPO_ROOT / "scenes" / "nlos_env4.yaml"
 
 
 def default_landing_scenario(seed: int) -> Scenario:
@@ -26,10 +42,53 @@ def default_landing_scenario(seed: int) -> Scenario:
 
 def bench_default_landing(repeats: int) -> dict:
     runs = [run_episode(default_landing_scenario(seed=1 + i)) for i in range(repeats)]
+    return _episode_stats("default landing (aira, los_hall, 3 m, 1.1 m)", runs)
+
+
+def bench_nlos_episode(repeats: int) -> dict:
+    runs = [run_episode(Scenario(scene_file=str(DOOR_SCENE), rig="aira", start_name="south",
+                                 seed=1 + i, reflection_bounces=3, duration_s=150.0))
+            for i in range(repeats)]
+    return _episode_stats("NLOS episode (aira, nlos_env4 door, start south, 3 bounces)", runs)
+
+
+def bench_reflections(num_receivers: int = 30) -> dict:
+    scene = load_scene(DOOR_SCENE)
+    geometry = SceneGeometry.from_scene(scene)
+    sources = emitters.emitters_from_scene(scene)
+    with tempfile.TemporaryDirectory() as cache:
+        start = time.perf_counter()
+        model = ReflectionModel.build(geometry, sources, ReflectionSettings(bounces=3),
+                                      cache_dir=cache)
+        build_s = time.perf_counter() - start
+    rng = np.random.default_rng(0)
+    lo, hi = np.array(scene.room.min) + 0.3, np.array(scene.room.max) - 0.3
+    points = rng.uniform(lo, hi, (num_receivers * 3, 3))
+    points = points[[not any(point_inside_box(b, p) for b in scene.boxes) for p in points]]
+    points = points[:num_receivers]
+    normals = rng.normal(size=points.shape)
+    fast = model.reflected_irradiance(points, normals).sum(axis=0)
+    start = time.perf_counter()
+    reference = model.reflected_irradiance_reference(points, normals).sum(axis=0)
+    reference_s = (time.perf_counter() - start) / len(points)
+    start = time.perf_counter()
+    for _ in range(200):
+        model.reflected_irradiance(points[:3], normals[:3])
+    fast_s = (time.perf_counter() - start) / 200
+    rel = (fast - reference) / np.maximum(np.abs(reference), 1e-12)
+    return {"name": "reflections, nlos_env4, 3 bounces", "build_s": round(build_s, 1),
+            "fast_gather_3_receivers_us": round(fast_s * 1e6, 1),
+            "reference_gather_per_receiver_ms": round(reference_s * 1e3, 2),
+            "fast_vs_reference_rms_rel_error": round(float(np.sqrt(np.mean(rel**2))), 4),
+            "fast_vs_reference_max_rel_error": round(float(np.max(np.abs(rel))), 4),
+            "receivers": len(points)}
+
+
+def _episode_stats(name, runs) -> dict:
     factors = [r.real_time_factor for r in runs]
     return {
-        "name": "default landing (aira, los_hall, 3 m, 1.1 m)",
-        "repeats": repeats,
+        "name": name,
+        "repeats": len(runs),
         "outcomes": [r.outcome for r in runs],
         "sim_time_s": [round(r.sim_time_s, 2) for r in runs],
         "wall_time_s": [round(r.wall_time_s, 3) for r in runs],
@@ -49,12 +108,19 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if not args.all_cores and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    results = [bench_default_landing(args.repeats)]
+    results = [bench_default_landing(args.repeats), bench_nlos_episode(args.repeats)]
     for r in results:
         print(f"{r['name']}: {r['real_time_factor_median']}x real time (median of "
               f"{r['repeats']}, range {r['real_time_factor_min']}-"
               f"{r['real_time_factor_max']}), set-up {r['setup_time_s_median']} s, "
               f"outcomes {r['outcomes']}")
+    refl = bench_reflections()
+    results.append(refl)
+    print(f"{refl['name']}: precompute {refl['build_s']} s, fast gather "
+          f"{refl['fast_gather_3_receivers_us']} us per 3 receivers, brute force "
+          f"{refl['reference_gather_per_receiver_ms']} ms per receiver; fast vs brute force "
+          f"over {refl['receivers']} random receivers: rms {refl['fast_vs_reference_rms_rel_error']:.1%}"
+          f", max {refl['fast_vs_reference_max_rel_error']:.1%} of the reflected light")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)
