@@ -20,6 +20,8 @@ def parse_args(argv=None):
     parser.add_argument("--yaw", type=float, help="start heading, deg")
     parser.add_argument("--seed", type=int)
     parser.add_argument("--duration", type=float, help="simulated seconds before timeout")
+    parser.add_argument("--reflections", type=int, metavar="K",
+                        help="diffuse reflection orders added to the light (default 0)")
     parser.add_argument("--meshcat", action="store_true",
                         help="serve Meshcat and fly in real time so you can watch")
     parser.add_argument("--html", help="write a self-contained HTML replay here")
@@ -56,6 +58,8 @@ def scenario_from_args(args):
         scenario.seed = args.seed
     if args.duration is not None:
         scenario.duration_s = args.duration
+    if args.reflections is not None:
+        scenario.reflection_bounces = args.reflections
     return scenario
 
 
