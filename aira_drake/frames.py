@@ -12,6 +12,11 @@ import numpy as np
 STATE_SIZE = 13
 
 
+def wrap_angle(a: float) -> float:
+    """a wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def rotation_from_quaternion_wxyz(q) -> np.ndarray:
     """R_WB from a (not necessarily normalised) quaternion [w, x, y, z]."""
     w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)

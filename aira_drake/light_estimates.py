@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from aira_drake.frames import wrap_angle
 from aira_drake.rigs import Rig
 
 HALF_PI = 0.5 * math.pi
@@ -35,11 +36,6 @@ class SweepFit:
     angle_rad: float  # rad, where the fitted sinusoid peaks
     amplitude_v: float  # V, a >= 0; 2a is the directional contrast
     offset_v: float  # V, c (dark and ambient included)
-
-
-def wrap_angle(a: float) -> float:
-    """a wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:

@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from aira_drake.frames import wrap_angle
+
 # Drake's UniformGravityFieldElement default strength, m/s^2.
 GRAVITY_M_S2 = 9.81
 
@@ -281,11 +283,6 @@ MAX_LIFT_FRACTION = 0.85  # of 4 max_thrust_per_rotor_n / mass
 def yaw_of(R_WB) -> float:
     """rad, heading of the body x axis about world z (R_WB: array or nested lists)."""
     return math.atan2(R_WB[1][0], R_WB[0][0])
-
-
-def wrap_angle(a: float) -> float:
-    """a wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def advance_yaw_setpoint(yaw_des: float, yaw: float, yaw_rate_sp: float, dt: float,
