@@ -64,7 +64,8 @@ from aira_drake.light_estimates import (arpd_direction_H, arpd_gradient_H,  # no
                                         best_tilt_from_ratio, fit_tilt_sweep,
                                         fit_yaw_sweep, relative_spread,
                                         sweep_background_v, tilt_rate_rad_s,
-                                        window_slope, wrap_angle)
+                                        window_slope)
+from aira_drake.frames import wrap_angle
 from aira_drake.rigs import Rig, horizontal_direction_B, validate_rig
 from aira_drake.trend_break import TrendBreakState, trend_break_step
 

@@ -11,7 +11,6 @@ What the guidance law (aira_drake/guidance.py) reads off the photodiodes (PD):
 - the array: ``arpd_direction_H`` (the paper's ArPD vector), ``arpd_gradient_H``
   (least-squares gradient over the PD positions), ``relative_spread`` (how equal the
   readings are);
-- ``wrap_angle``.
 
 Frames: body B (x forward, y left, z up, origin at the CoM); heading frame H
 (yaw-aligned, z up). PD positions are used in H as if B were level. Readings are V,
@@ -23,7 +22,6 @@ import math
 
 import numpy as np
 
-from aira_drake.frames import wrap_angle
 from aira_drake.rigs import Rig
 
 HALF_PI = 0.5 * math.pi

@@ -28,12 +28,17 @@ def run_episode(scenario: Scenario, **kwargs) -> episode.EpisodeResult:
 
 
 def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=None,
-                     geometry=None, realtime_rate: float = 0.0):
-    """(EpisodeResult, logs) of one episode; logs as returned by episode_logs."""
+                     geometry=None, reflections=None, realtime_rate: float = 0.0):
+    """(EpisodeResult, logs) of one episode; logs as returned by episode_logs.
+
+    scene, geometry and reflections may be passed in when already built (a sweep over
+    seeds or starts in one scene builds them once).
+    """
     setup_start = time.perf_counter()
     scene = scene if scene is not None else load_scenario_scene(scenario)
     geometry = geometry if geometry is not None else SceneGeometry.from_scene(scene)
-    diagram = MakeLandingDiagram(scenario, meshcat, scene=scene, geometry=geometry)
+    diagram = MakeLandingDiagram(scenario, meshcat, scene=scene, geometry=geometry,
+                                 reflections=reflections)
     plant = diagram.GetSubsystemByName(names.PLANT)
     guide = diagram.GetSubsystemByName(names.GUIDANCE)
     params = vehicle.vehicle_params(scenario.vehicle)
@@ -42,59 +47,13 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     context = simulator.get_mutable_context()
     diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    guide_context = guide.GetMyContextFromRoot(context)
     (body_index,) = plant.GetFloatingBaseBodies()
     body = plant.get_body(body_index)
     p_W0, yaw0 = resolved_start(scenario, scene)
     plant.SetFreeBodyPose(plant_context, body,
                           RigidTransform(RotationMatrix.MakeZRotation(yaw0), p_W0))
-    state_port = plant.get_state_output_port(body.model_instance())
-    phase_port = guide.get_phase_output_port()
-    lost_index = guidance.PHASES.index("lost")
-    floor_z = scene.room.min[2] if scene.room is not None else 0.0
-    half_height = 0.5 * params.collision_box_m[2]
-
-    # Above the highest support the drone cannot be resting: a cheap test every step.
-    highest_rest_z = half_height + REST_GAP_M + max(
-        floor_z, scene.station.position[2] if scene.station is not None else floor_z)
-    rest = {"since": None, "touchdown": None}
-    # Crashes: the collision box against walls, ceiling and obstacles at the flight
-    # controller's rate (the rate at which the drone could react), not every plant step.
-    watch = episode.CrashWatch(geometry, params.collision_box_m)
-    control_period = 1.0 / scenario.controller_rate_hz
-    crash = {"next_check": 0.0, "point": None}
-
-    def monitor(root_context):
-        if phase_port.Eval(guide_context)[0] == lost_index:
-            return EventStatus.ReachedTermination(diagram, "lost")
-        x = state_port.Eval(plant_context)
-        t = root_context.get_time()
-        if t >= crash["next_check"] - 1e-9:
-            crash["next_check"] = t + control_period
-            if watch.may_touch(x[4:7]):
-                point = watch.contact_point(frames.rotation_from_quaternion_wxyz(x[0:4]),
-                                            x[4:7])
-                if point is not None:
-                    crash["point"] = point
-                    return EventStatus.ReachedTermination(diagram, "crashed")
-        if x[6] > highest_rest_z:
-            rest["since"] = None
-            return EventStatus.Succeeded()
-        p_WB, v_WB = x[4:7], x[10:13]
-        support_z = floor_z
-        if episode.on_pad(p_WB, scene.station):
-            support_z = scene.station.position[2]
-        resting = (p_WB[2] - half_height - support_z < REST_GAP_M
-                   and np.linalg.norm(v_WB) < REST_SPEED_M_S)
-        if not resting:
-            rest["since"] = None
-        elif rest["since"] is None:
-            rest["since"] = (t, np.array(p_WB))
-        elif t - rest["since"][0] >= REST_DURATION_S:
-            rest["touchdown"] = rest["since"]
-            return EventStatus.ReachedTermination(diagram, "touchdown")
-        return EventStatus.Succeeded()
-
+    monitor = _EpisodeMonitor(diagram, plant, guide, context, body, scene, geometry,
+                              params, 1.0 / scenario.controller_rate_hz)
     simulator.set_monitor(monitor)
     simulator.set_target_realtime_rate(realtime_rate)  # 0: as fast as possible
     simulator.Initialize()
@@ -104,7 +63,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     setup_time = time.perf_counter() - setup_start
 
     loop_start = time.perf_counter()
-    if crash["point"] is None:  # Initialize runs the monitor but ignores a termination
+    if monitor.crash_point is None:  # Initialize runs the monitor, ignoring a termination
         simulator.AdvanceTo(scenario.duration_s)
     wall_time = time.perf_counter() - loop_start
     sim_time = context.get_time()
@@ -117,13 +76,12 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     phase_log = diagram.GetSubsystemByName(names.LOG_PHASE).FindLog(context)
     phases = episode.phase_changes(phase_log.sample_times(), phase_log.data()[0],
                                    guidance.PHASES)
-    _, p_end, _, _ = frames.split_drone_state(state_port.Eval(plant_context))
-    touchdown = rest["touchdown"]
-    lost = int(phase_port.Eval(guide_context)[0]) == lost_index
+    p_end = monitor.drone_state()[4:7]
+    touchdown, crash_point = monitor.touchdown, monitor.crash_point
     outcome = episode.classify_outcome(
         touched_down=touchdown is not None,
         p_touchdown_W=None if touchdown is None else touchdown[1],
-        station=scene.station, lost=lost, crash_point=crash["point"])
+        station=scene.station, lost=monitor.lost(), crash_point=crash_point)
     result = episode.EpisodeResult(
         outcome=outcome,
         landing_error_m=(None if touchdown is None
@@ -135,9 +93,79 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         start_position_m=[float(v) for v in p_W0],
         scene=str(Path(scenario.scene_file).name), rig=scenario.rig,
         vehicle=scenario.vehicle, seed=int(scenario.seed),
-        crash_point_m=None if crash["point"] is None else [float(v) for v in crash["point"]],
-        los_jumps_s=[float(t) for t in guide.law_state(guide_context).los_jumps])
+        crash_point_m=None if crash_point is None else [float(v) for v in crash_point],
+        los_jumps_s=[float(t) for t in guide.law_state(monitor.guide_context).los_jumps])
     return result, episode_logs(diagram, context)
+
+
+class _EpisodeMonitor:
+    """The Simulator monitor: ends the episode on loss, crash or touchdown.
+
+    Touchdown: resting on the pad or floor (REST_*). Crash: the collision box touches a
+    wall, the ceiling or an obstacle, checked at the flight controller's rate (the rate
+    at which the drone could react), not every plant step. Loss: the guidance phase.
+    What it records (touchdown time and point, crash point) is the episode's outcome,
+    read by simulate_episode once the simulation has stopped.
+    """
+
+    def __init__(self, diagram, plant, guide, root_context, body, scene, geometry,
+                 params, check_period_s: float):
+        self._diagram = diagram
+        self._plant_context = plant.GetMyContextFromRoot(root_context)
+        self.guide_context = guide.GetMyContextFromRoot(root_context)
+        self._state_port = plant.get_state_output_port(body.model_instance())
+        self._phase_port = guide.get_phase_output_port()
+        self._lost_index = guidance.PHASES.index("lost")
+        self._station = scene.station
+        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
+        self._half_height = 0.5 * params.collision_box_m[2]
+        # Above the highest support the drone cannot be resting: a cheap test every step.
+        self._highest_rest_z = self._half_height + REST_GAP_M + max(
+            self._floor_z,
+            scene.station.position[2] if scene.station is not None else self._floor_z)
+        self._watch = episode.CrashWatch(geometry, params.collision_box_m)
+        self._check_period_s = check_period_s
+        self._next_check_s = 0.0
+        self._resting_since = None  # (t, p_WB) when the drone came to rest
+        self.touchdown = None  # (t, p_WB) of the touchdown
+        self.crash_point = None  # p_W of the scene point touched
+
+    def drone_state(self):
+        return self._state_port.Eval(self._plant_context)
+
+    def lost(self) -> bool:
+        return self._phase_port.Eval(self.guide_context)[0] == self._lost_index
+
+    def __call__(self, root_context):
+        if self.lost():
+            return EventStatus.ReachedTermination(self._diagram, "lost")
+        x = self.drone_state()
+        t = root_context.get_time()
+        if t >= self._next_check_s - 1e-9:
+            self._next_check_s = t + self._check_period_s
+            if self._watch.may_touch(x[4:7]):
+                point = self._watch.contact_point(
+                    frames.rotation_from_quaternion_wxyz(x[0:4]), x[4:7])
+                if point is not None:
+                    self.crash_point = point
+                    return EventStatus.ReachedTermination(self._diagram, "crashed")
+        if x[6] > self._highest_rest_z:
+            self._resting_since = None
+            return EventStatus.Succeeded()
+        p_WB, v_WB = x[4:7], x[10:13]
+        support_z = self._floor_z
+        if episode.on_pad(p_WB, self._station):
+            support_z = self._station.position[2]
+        resting = (p_WB[2] - self._half_height - support_z < REST_GAP_M
+                   and np.linalg.norm(v_WB) < REST_SPEED_M_S)
+        if not resting:
+            self._resting_since = None
+        elif self._resting_since is None:
+            self._resting_since = (t, np.array(p_WB))
+        elif t - self._resting_since[0] >= REST_DURATION_S:
+            self.touchdown = self._resting_since
+            return EventStatus.ReachedTermination(self._diagram, "touchdown")
+        return EventStatus.Succeeded()
 
 
 def episode_logs(diagram, context) -> dict:

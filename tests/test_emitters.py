@@ -177,7 +177,6 @@ def test_scene_files_carry_the_calibrated_power():
 def _side_facing_signal_lsb(ground_distance_m):
     """Direct signal (above dark) in LSB of a side-facing OPT101 + ADC, computed here."""
     pd = photodiode.Opt101Params()
-    adc = photodiode.AdcParams()
     bulb = emitters.PointEmitter("bulb", np.array([0.0, 0.0, 0.05]),
                                  np.array([0.0, 0.0, 1.0]),
                                  emitters.IR_BULB_RADIANT_POWER_W,

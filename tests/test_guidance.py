@@ -9,7 +9,8 @@ import pytest
 
 from aira_drake import guidance, rigs
 from aira_drake.guidance import Estimate, GuidanceParams
-from aira_drake.light_estimates import arpd_direction_H, wrap_angle
+from aira_drake.frames import wrap_angle
+from aira_drake.light_estimates import arpd_direction_H
 
 # --- The analytic light field ------------------------------------------------------
 SOURCE_W = np.array([0.0, 0.0, 0.05])  # m, bulb 5 cm above the floor (scene default)

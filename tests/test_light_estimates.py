@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from aira_drake import rigs
+from aira_drake.frames import wrap_angle
 from aira_drake.light_estimates import (arpd_direction_H, arpd_gradient_H,
                                         best_tilt_from_ratio, fit_tilt_sweep,
                                         fit_yaw_sweep, sweep_background_v,
-                                        tilt_rate_rad_s, window_slope, wrap_angle)
+                                        tilt_rate_rad_s, window_slope)
 
 DARK_V = 7.5e-3  # V, OPT101 dark output (datasheet)
 NOISE_V = 0.3e-3  # V rms, OPT101 dark noise (datasheet)
