@@ -122,6 +122,11 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
             phase_names=list(guidance_lib.PHASES),
             full_scale_v=photodiode.saturation_voltage(scenario.photodiode),
             p_start_W=resolved_start(scenario, scene)[0])
+        if reflections is not None and scene.room is not None:
+            from systems.light_display import ShowReflectedLight
+
+            ShowReflectedLight(meshcat, scene, reflections,
+                               height_m=float(resolved_start(scenario, scene)[0][2]))
 
     diagram = builder.Build()
     diagram.set_name("aira_landing")

@@ -68,6 +68,14 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     wall_time = time.perf_counter() - loop_start
     sim_time = context.get_time()
 
+    los_jumps = [float(t) for t in guide.law_state(monitor.guide_context).los_jumps]
+    logs = episode_logs(diagram, context)
+    if meshcat is not None:
+        from systems.light_display import ShowLosJumps
+
+        t_log, x_log = logs[names.LOG_STATE]
+        ShowLosJumps(meshcat, [[np.interp(t, t_log, x_log[i]) for i in (4, 5, 6)]
+                               for t in los_jumps])
     if meshcat is not None and html_path is not None:
         from systems.visualization import SaveHtmlReplay
 
@@ -94,8 +102,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         scene=str(Path(scenario.scene_file).name), rig=scenario.rig,
         vehicle=scenario.vehicle, seed=int(scenario.seed),
         crash_point_m=None if crash_point is None else [float(v) for v in crash_point],
-        los_jumps_s=[float(t) for t in guide.law_state(monitor.guide_context).los_jumps])
-    return result, episode_logs(diagram, context)
+        los_jumps_s=los_jumps)
+    return result, logs
 
 
 class _EpisodeMonitor:
