@@ -82,7 +82,7 @@ def light_cases() -> dict:
     return {
         "hall_down_1m": ("los_hall.yaml", [1.0, 0.0, 1.1], [0, 0, -1], 3),
         "hall_side_10m": ("los_hall.yaml", [10.0, 0.0, 1.2], [-1, 0, 0], 0),
-        "env4_beside_door": ("nlos_env4.yaml", [0.0, 0.0, 1.1], [0, -1, 0], 3),
+        "env4_beside_door": ("nlos_env4.yaml", [5.6, 1.0, 1.1], [-1, 0, 0], 3),
     }
 
 
