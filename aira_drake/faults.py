@@ -12,7 +12,7 @@ A scenario lists faults as tagged YAML mappings, e.g.
       - !Gust {start_s: 5, duration_s: 2, peak_velocity_m_s: [2, 0, 0]}
 
 Times in s from the episode start; a fault is active on [start_s, start_s + duration_s)
-(duration_s omitted: to the end). The systems in ``systems/faults.py`` apply them; the
+(duration_s omitted: to the end). The systems in ``systems/guidance/faults.py`` apply them; the
 episode result lists them with the interval each was active (``fault_records``).
 """
 
@@ -22,7 +22,7 @@ import typing
 
 import numpy as np
 
-from aira_drake.disturbances import Gust, gust_problems
+from aira_drake.vehicle.disturbances import Gust, gust_problems
 
 
 @dataclasses.dataclass

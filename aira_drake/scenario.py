@@ -6,19 +6,21 @@ from pathlib import Path
 
 import numpy as np
 
-from aira_drake import rigs, spectra, vehicle
-from aira_drake.apriltag_guidance import AprilTagGuidanceParams, validate_apriltag_params
-from aira_drake.camera import CameraParams, validate_camera
-from aira_drake.altimeter import AltimeterParams, validate_altimeter
-from aira_drake.disturbances import Disturbances, validate_disturbances
+from aira_drake.guidance import rigs
+from aira_drake.light import spectra
+from aira_drake.vehicle import airframe as vehicle
+from aira_drake.guidance.apriltag_law import AprilTagGuidanceParams, validate_apriltag_params
+from aira_drake.sensing.camera import CameraParams, validate_camera
+from aira_drake.sensing.altimeter import AltimeterParams, validate_altimeter
+from aira_drake.vehicle.disturbances import Disturbances, validate_disturbances
 from aira_drake.faults import Fault, fault_problems
-from aira_drake.guidance import GuidanceParams
-from aira_drake.pd_mismatch import CalibrationParams, PdMismatchParams
-from aira_drake.photodiode import AdcParams, Opt101Params
-from aira_drake.reading_filter import ReadingFilterParams, validate_reading_filter
-from aira_drake.scene import (SceneError, load_scene, load_typed_yaml, point_inside_box,
+from aira_drake.guidance.photodiode_law import GuidanceParams
+from aira_drake.sensing.pd_mismatch import CalibrationParams, PdMismatchParams
+from aira_drake.sensing.photodiode import AdcParams, Opt101Params
+from aira_drake.sensing.reading_filter import ReadingFilterParams, validate_reading_filter
+from aira_drake.scene.schema import (SceneError, load_scene, load_typed_yaml, point_inside_box,
                               start_pose)
-from aira_drake.servo import ServoParams
+from aira_drake.sensing.servo import ServoParams
 
 
 @dataclasses.dataclass
@@ -26,24 +28,24 @@ class Scenario:
     """One episode's configuration. Every run is a pure function of it (seed included)."""
 
     scene_file: str = "scenes/los_hall.yaml"  # relative to the scenario file, or the cwd
-    vehicle: str = "palm"  # palm | mini2 (aira_drake.vehicle)
-    rig: str = "aira"  # aira | mpd | spd | arpd3 | arpd6 | arpdN (aira_drake.rigs)
+    vehicle: str = "palm"  # palm | mini2 (aira_drake.vehicle.airframe)
+    rig: str = "aira"  # aira | mpd | spd | arpd3 | arpd6 | arpdN (aira_drake.guidance.rigs)
     start: list[float] = dataclasses.field(default_factory=lambda: [3.0, 0.0, 1.1])  # m
     start_yaw_deg: float = 0.0  # deg, heading of the body x axis at the start
     start_name: str = ""  # a named start of the scene (its `starts:`); overrides `start`
     seed: int = 0  # one seed per episode: sensor noise and every other random draw
     duration_s: float = 120.0  # s of simulated time before the episode times out
-    # s; the vehicle's tuned step (systems/quadrotor.py DEFAULT_PLANT_TIME_STEP_S explains
+    # s; the vehicle's tuned step (systems/plant/quadrotor.py DEFAULT_PLANT_TIME_STEP_S explains
     # why 10 ms resolves its dynamics and touchdown).
     plant_time_step_s: float = 0.01
-    # Hz; one rate for the whole cascade (systems/flight_controller.py
+    # Hz; one rate for the whole cascade (systems/plant/flight_controller.py
     # DEFAULT_CONTROLLER_RATE_HZ gives the reasoning for 50 Hz).
     controller_rate_hz: float = 50.0
     # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
     guidance_rate_hz: float = 25.0
     bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode
     # Diffuse wall reflections up to this order join the direct light at the photodiodes
-    # (aira_drake.reflections; the per-scene precomputation is cached on disk under
+    # (aira_drake.light.reflections.model; the per-scene precomputation is cached on disk under
     # .cache/reflections, keyed by the scene's content). 0 = direct light only, the
     # default while the LOS regression is calibrated on direct light; NLOS needs >= 1.
     reflection_bounces: int = 0
@@ -55,21 +57,21 @@ class Scenario:
     camera: CameraParams = dataclasses.field(default_factory=CameraParams)
     apriltag: AprilTagGuidanceParams = dataclasses.field(
         default_factory=AprilTagGuidanceParams)
-    # Optical filters stacked on every photodiode (aira_drake.spectra): `!BandPassFilter`,
+    # Optical filters stacked on every photodiode (aira_drake.light.spectra): `!BandPassFilter`,
     # `!LongPassFilter`, `!ShortPassFilter`. Default: 850 nm band-pass + 780 nm
     # long-pass, the stack the bulb's power is calibrated through; `[]` = bare OPT101s.
     filters: list[spectra.OpticalFilter] = dataclasses.field(
         default_factory=spectra.default_filter_stack)
     # The downward time-of-flight altimeter's bursts as stray light at the photodiodes,
     # the rolling-minimum filter against them, the photodiodes' gain and offset mismatch
-    # and the start-up calibration (aira_drake/altimeter.py, reading_filter.py,
+    # and the start-up calibration (aira_drake/sensing/altimeter.py, reading_filter.py,
     # pd_mismatch.py).
     altimeter: AltimeterParams = dataclasses.field(default_factory=AltimeterParams)
     reading_filter: ReadingFilterParams = dataclasses.field(
         default_factory=ReadingFilterParams)
     pd_mismatch: PdMismatchParams = dataclasses.field(default_factory=PdMismatchParams)
     calibration: CalibrationParams = dataclasses.field(default_factory=CalibrationParams)
-    # Velocity-estimate drift, motor mismatch, wind and gusts (aira_drake.disturbances).
+    # Velocity-estimate drift, motor mismatch, wind and gusts (aira_drake.vehicle.disturbances).
     disturbances: Disturbances = dataclasses.field(default_factory=Disturbances)
     # Scheduled faults, tagged: !BulbOff, !BulbFlicker, !LampOn, !PhotodiodeDead,
     # !PhotodiodeStuck, !ServoStuck, !Gust (aira_drake.faults).

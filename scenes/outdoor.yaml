@@ -1,11 +1,11 @@
 # Open ground in daylight: the landing station on flat ground with no walls, under a
 # heavily overcast sky (the paper's "Outdoors" paragraph, section "Landing Station and
-# Light Field Generation"). Daylight model: aira_drake/ambient.py (isotropic sky,
+# Light Field Generation"). Daylight model: aira_drake/light/daylight.py (isotropic sky,
 # Lambertian ground); its spectrum is the sun's (5778 K blackbody).
 #
 # Why overcast and not full sun: with the OPT101's 1 MOhm gain (fixed by the bulb's
 # 40 m range calibration), daylight through the default 850 nm filter stack counts with
-# spectral weight 0.0305 (aira_drake.spectra), so the filtered photodiode saturates
+# spectral weight 0.0305 (aira_drake.light.spectra), so the filtered photodiode saturates
 # (1.29 W/m^2 effective, 3.7 V) once a side-facing photodiode sees more than ~70 W/m^2
 # of diffuse sky. Full sun (900 W/m^2 beam at 60 deg elevation plus 100 W/m^2 sky)
 # saturates it by a factor of 4 even filtered, and by ~65 without filters

@@ -11,7 +11,7 @@
 4. The reflections' per-scene precomputation for nlos_env4 into an empty cache, and the
    error of the fast (cached irradiance volume) gather against the brute-force gather
    over every patch at random receivers.
-4. Sweep throughput (aira_drake.sweep): episodes per minute of a fixed 18-episode LOS
+4. Sweep throughput (systems.run.sweep): episodes per minute of a fixed 18-episode LOS
    grid on 1 and on 2 worker processes, on all the cores the process may use (this
    one is not pinned), worker start-up included. `--sweep-only` runs just this.
 """
@@ -28,21 +28,21 @@ from pathlib import Path
 
 import numpy as np
 
-import _paths  # noqa: F401
 
-from aira_drake import emitters
-from aira_drake.geometry import SceneGeometry
-from aira_drake.reflections import ReflectionModel, ReflectionSettings
+from aira_drake.paths import REPO_ROOT
+from aira_drake.light import emitters
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings
 from aira_drake.scenario import Scenario
-from aira_drake.scene import load_scene, point_inside_box
-from systems.episode_runner import run_episode
+from aira_drake.scene.schema import load_scene, point_inside_box
+from systems.run.episode_runner import run_episode
 
-DOOR_SCENE = _paths.REPO_ROOT / "scenes" / "nlos_env4.yaml"
+DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"
 
 
 def default_landing_scenario(seed: int) -> Scenario:
     """The `make demo` landing: AIRA rig, los_hall, 3 m away at 1.1 m."""
-    return Scenario(scene_file=str(_paths.REPO_ROOT / "scenes" / "los_hall.yaml"),
+    return Scenario(scene_file=str(REPO_ROOT / "scenes" / "los_hall.yaml"),
                     rig="aira", start=[3.0, 0.0, 1.1], start_yaw_deg=120.0, seed=seed)
 
 
@@ -59,7 +59,7 @@ def bench_nlos_episode(repeats: int) -> dict:
 
 
 def bench_apriltag_landing(repeats: int) -> dict:
-    runs = [run_episode(Scenario(scene_file=str(_paths.REPO_ROOT / "scenes" / "los_hall.yaml"),
+    runs = [run_episode(Scenario(scene_file=str(REPO_ROOT / "scenes" / "los_hall.yaml"),
                                  rig="apriltag", start=[0.35, -0.2, 1.1], start_yaw_deg=40.0,
                                  seed=1 + i, duration_s=30.0))
             for i in range(repeats)]
@@ -100,14 +100,14 @@ def bench_reflections(num_receivers: int = 30) -> dict:
 
 def sweep_bench_spec():
     """18 LOS episodes: AIRA and ArPD-3 from three named starts, three seeds each."""
-    from aira_drake.sweep import SweepSpec
+    from systems.run.sweep import SweepSpec
 
     return SweepSpec(scenario=default_landing_scenario(seed=0), rigs=["aira", "arpd3"],
                      start_names=["near_0_5m", "one_m", "three_m"], seeds=3, sweep_seed=1)
 
 
 def bench_sweep(workers_list=(1, 2)) -> dict:
-    from aira_drake.sweep import run_sweep
+    from systems.run.sweep import run_sweep
 
     rates, outcomes, cpu = {}, {}, {}
     load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else None

@@ -13,14 +13,13 @@ import statistics
 import sys
 import time
 
-import _paths  # noqa: F401
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from aira_drake.scene import load_scene
-from aira_drake.vehicle import vehicle_params
-from systems.flight_controller import DEFAULT_CONTROLLER_RATE_HZ, MakeFlightDiagram
-from systems.quadrotor import DEFAULT_PLANT_TIME_STEP_S
+from aira_drake.scene.schema import load_scene
+from aira_drake.vehicle.airframe import vehicle_params
+from systems.plant.flight_controller import DEFAULT_CONTROLLER_RATE_HZ, MakeFlightDiagram
+from systems.plant.quadrotor import DEFAULT_PLANT_TIME_STEP_S
 
 
 def hover_realtime_factor(vehicle: str, duration_s: float, time_step_s: float,

@@ -4,7 +4,7 @@
 
 For each hover height (CoM above the tag) and for the directions ahead of, to the side
 of and diagonal to the drone, the farthest horizontal tag offset at which the rendered
-tag is detected (systems.camera_view.detection_range_m), next to the camera footprint's
+tag is detected (systems.sensors.camera_view.detection_range_m), next to the camera footprint's
 half extent at that height. The paper: at 1 m the AprilTag baseline "fails past 0.6 m".
 """
 
@@ -12,21 +12,21 @@ import argparse
 import math
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake import camera as camera_lib
-from aira_drake.scene import load_scene
+from aira_drake.paths import REPO_ROOT
+from aira_drake.sensing import camera as camera_lib
+from aira_drake.scene.schema import load_scene
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scene", default=str(_paths.REPO_ROOT / "scenes" / "los_hall.yaml"))
+    parser.add_argument("--scene", default=str(REPO_ROOT / "scenes" / "los_hall.yaml"))
     parser.add_argument("--heights", type=float, nargs="+", default=[0.5, 1.0, 1.5],
                         help="CoM heights above the tag, m")
     parser.add_argument("--width", type=int, default=camera_lib.DEFAULT_WIDTH_PX,
                         help="image width, px (4:3)")
     args = parser.parse_args(argv)
-    from systems.camera_view import CameraView, detection_range_m
+    from systems.sensors.camera_view import CameraView, detection_range_m
 
     view = CameraView(load_scene(args.scene), camera_lib.CameraParams(width_px=args.width))
     tan_across, tan_along = camera_lib.half_fov_tangents(view.params)

@@ -6,15 +6,15 @@ readings), out/demo_episode.json and prints one summary line.
 
 import sys
 
-import _paths  # noqa: F401
 
+from aira_drake.paths import REPO_ROOT
 from aira_drake.scenario import Scenario
-from systems.landing_job import run_landing_job
+from systems.run.landing_job import run_landing_job
 
 
 def main() -> int:
-    out = _paths.REPO_ROOT / "out"
-    scenario = Scenario(scene_file=str(_paths.REPO_ROOT / "scenes" / "los_hall.yaml"),
+    out = REPO_ROOT / "out"
+    scenario = Scenario(scene_file=str(REPO_ROOT / "scenes" / "los_hall.yaml"),
                         rig="aira", start=[3.0, 0.0, 1.1], start_yaw_deg=120.0, seed=1)
     result = run_landing_job(scenario, html_path=out / "demo_replay.html",
                              json_path=out / "demo_episode.json",

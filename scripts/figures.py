@@ -6,10 +6,9 @@
 import argparse
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.paper_report import make_figures
-from aira_drake.paper_run import grid_for_results
+from aira_drake.evaluation.paper.report import make_figures
+from systems.run.paper import grid_for_results
 
 
 def main(argv=None) -> int:

@@ -5,7 +5,7 @@
 
 prints {"direct_w_m2": ..., "reflected_w_m2": [order 1, ..., order K], "total_w_m2":
 direct + sum of the orders}. The default --bounces 0 gives the direct light alone and
-"reflected_w_m2": []. Diffuse reflections (aira_drake.reflections) need a per-scene
+"reflected_w_m2": []. Diffuse reflections (aira_drake.light.reflections.model) need a per-scene
 precomputation (under a minute for los_hall), cached in --cache-dir (default
 .cache/reflections in the repository) and keyed by the scene's content.
 """
@@ -14,11 +14,10 @@ import argparse
 import json
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.light_field import point_irradiance
-from aira_drake.reflections import default_cache_dir
-from aira_drake.scene import SceneError, load_scene, scene_content_hash
+from aira_drake.light.light_field import point_irradiance
+from aira_drake.light.reflections.model import default_cache_dir
+from aira_drake.scene.schema import SceneError, load_scene, scene_content_hash
 
 
 def main(argv=None) -> int:

@@ -3,9 +3,8 @@
 import argparse
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.scene import SceneError
+from aira_drake.scene.schema import SceneError
 
 
 def parse_args(argv=None):
@@ -67,7 +66,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         scenario = scenario_from_args(args)
-        from systems.landing_job import run_landing_job
+        from systems.run.landing_job import run_landing_job
 
         run_landing_job(scenario, meshcat=args.meshcat,
                         realtime_rate=1.0 if args.meshcat else 0.0,

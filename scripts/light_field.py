@@ -11,10 +11,9 @@ sources in turn (ir_bulb, vcsel_no_lens, vcsel_lens1, vcsel_lens2), one column e
 import argparse
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.light_field import NORMAL_MODES, run_light_field
-from aira_drake.scene import SceneError
+from aira_drake.light.light_field import NORMAL_MODES, run_light_field
+from aira_drake.scene.schema import SceneError
 
 
 def main(argv=None) -> int:

@@ -13,11 +13,10 @@ import argparse
 import sys
 import time
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.paper_grids import REPO_ROOT, load_grid, named_grid
-from aira_drake.paper_run import STAGES, run_paper
-from aira_drake.scene import SceneError
+from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid, named_grid
+from systems.run.paper import STAGES, run_paper
+from aira_drake.scene.schema import SceneError
 
 
 def main(argv=None) -> int:

@@ -7,15 +7,14 @@ again after an interruption and only the missing episodes run.
 import argparse
 import sys
 
-import _paths  # noqa: F401  (repo root on sys.path)
 
-from aira_drake.scene import SceneError
-from aira_drake.sweep_results import ResultsFileError
+from aira_drake.scene.schema import SceneError
+from aira_drake.evaluation.results import ResultsFileError
 
 
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("spec", help="sweep YAML (fields of aira_drake.sweep.SweepSpec)")
+    parser.add_argument("spec", help="sweep YAML (fields of systems.run.sweep.SweepSpec)")
     parser.add_argument("--out", required=True, help="results CSV, appended to")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (default 2; 0: run in this process)")
@@ -29,8 +28,8 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from aira_drake.sweep import expand, run_sweep
-    from aira_drake.sweep_results import completed_keys
+    from systems.run.sweep import expand, run_sweep
+    from aira_drake.evaluation.results import completed_keys
 
     try:
         if args.dry_run:

@@ -5,30 +5,35 @@ from pydrake.common import RandomDistribution
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
 
-from aira_drake import disturbances as disturbances_lib
-from aira_drake import emitters as emitters_lib
+from aira_drake.vehicle import disturbances as disturbances_lib
+from aira_drake.light import emitters as emitters_lib
 from aira_drake import faults as faults_lib
-from aira_drake import guidance as guidance_lib
-from aira_drake import altimeter, pd_mismatch, photodiode, rigs, spectra, vehicle
-from aira_drake.ambient import Daylight
-from aira_drake.geometry import SceneGeometry
-from aira_drake.reflections import ReflectionModel, ReflectionSettings, default_cache_dir
+from aira_drake.guidance import photodiode_law as guidance_lib
+from aira_drake.sensing import altimeter
+from aira_drake.sensing import pd_mismatch
+from aira_drake.sensing import photodiode
+from aira_drake.guidance import rigs
+from aira_drake.light import spectra
+from aira_drake.vehicle import airframe as vehicle
+from aira_drake.light.daylight import Daylight
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings, default_cache_dir
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_faults, validate_scenario)
-from aira_drake.scene import RoomReflectance, scene_content_hash
-from systems.altimeter import AltimeterStrayLight
-from systems.bulb import Bulb
-from systems.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate
-from systems.flight_controller import AddFlightController
-from systems.guidance import Guidance
-from systems.light_transport import LightTransport
-from systems.photodiode_array import PhotodiodeArray
-from systems.quadrotor import AddFlightPlant, AddQuadrotor
-from systems.reading_filter import ReadingFilter
-from systems.scene_plant import AddSceneToPlant
-from systems.servo import TiltServo
-from systems.state_estimator import VelocityDriftEstimator
-from systems.wind import AddWindToQuadrotor
+from aira_drake.scene.schema import RoomReflectance, scene_content_hash
+from systems.light.altimeter import AltimeterStrayLight
+from systems.light.bulb import Bulb
+from systems.guidance.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate
+from systems.plant.flight_controller import AddFlightController
+from systems.guidance.guidance import Guidance
+from systems.light.light_transport import LightTransport
+from systems.sensors.photodiode_array import PhotodiodeArray
+from systems.plant.quadrotor import AddFlightPlant, AddQuadrotor
+from systems.sensors.reading_filter import ReadingFilter
+from systems.plant.scene_plant import AddSceneToPlant
+from systems.sensors.servo import TiltServo
+from systems.plant.state_estimator import VelocityDriftEstimator
+from systems.plant.wind import AddWindToQuadrotor
 
 # Names of the subsystems, for diagram.GetSubsystemByName.
 PLANT = "plant"
@@ -78,7 +83,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     caller already built them (a sweep reuses them); otherwise they are loaded from
     scenario.scene_file, the reflections only when scenario.reflection_bounces > 0.
     With a Meshcat instance, the room, pad, drone, photodiodes, trajectory, phase and
-    readings are drawn (systems.visualization).
+    readings are drawn (systems.viz.visualization).
     """
     validate_scenario(scenario)
     scene = scene if scene is not None else load_scenario_scene(scenario)
@@ -97,7 +102,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     plant.set_name(PLANT)
     AddSceneToPlant(plant, scene)
     if rig.law == "apriltag" and scene.station is not None:
-        from systems.apriltag_camera import AddAprilTagToPlant
+        from systems.sensors.apriltag_camera import AddAprilTagToPlant
 
         AddAprilTagToPlant(plant, scene.station)
     motor_scales = disturbances_lib.motor_thrust_scales(disturbances.motor_thrust_spread,
@@ -131,7 +136,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     controller.set_name(CONTROLLER)
 
     if rig.law == "apriltag":  # the camera baseline: no bulb, no photodiodes
-        from systems.apriltag_branch import AddAprilTagBranch
+        from systems.guidance.apriltag_branch import AddAprilTagBranch
 
         AddAprilTagBranch(builder, scenario, scene, plant, scene_graph, quad, controller,
                           guidance_name=GUIDANCE, meshcat=meshcat, log_names={
@@ -226,7 +231,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
         LogVectorOutput(port, builder, log_period).set_name(name)
 
     if meshcat is not None:
-        from systems.visualization import AddLandingVisualization
+        from systems.viz.visualization import AddLandingVisualization
 
         p_BP, _ = rigs.photodiode_frames_B(rig, 0.0)
         AddLandingVisualization(
@@ -239,7 +244,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
             phase_names=list(guidance_lib.PHASES),
             full_scale_v=photodiode.saturation_voltage(scenario.photodiode),
             p_start_W=resolved_start(scenario, scene)[0])
-        from systems.opening_marker import OpeningMarker
+        from systems.viz.opening_marker import OpeningMarker
 
         marker = builder.AddSystem(OpeningMarker(meshcat, geometry,
                                                  [e.p_WS for e in emitters]))
@@ -247,7 +252,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
         builder.Connect(drone_state, marker.get_drone_state_input_port())
         builder.Connect(guide.get_setpoint_output_port(), marker.get_setpoint_input_port())
         if reflections is not None and scene.room is not None:
-            from systems.light_display import ShowReflectedLight
+            from systems.viz.light_display import ShowReflectedLight
 
             ShowReflectedLight(meshcat, scene, reflections,
                                height_m=float(resolved_start(scenario, scene)[0][2]))

@@ -1,5 +1,5 @@
 # The full paper grid (make paper): target at most 2 hours on 2 cores.
-# Schema: aira_drake/paper_grids.py (PaperGrid); paths relative to the repository root.
+# Schema: aira_drake/evaluation/paper/grids.py (PaperGrid); paths relative to the repository root.
 name: full
 scene: scenes/los_hall.yaml
 workers: 2

@@ -21,7 +21,7 @@ station:
 emitters:
   - name: ir_bulb
     position: [0.0, 0.0, 0.05]
-    radiant_power_w: 1.09  # W, the calibrated IR bulb (aira_drake.emitters)
+    radiant_power_w: 1.09  # W, the calibrated IR bulb (aira_drake.light.emitters)
     pattern: !PaperSource {name: ir_bulb}
 starts:
   east: [0.7, 0.0, 1.0]

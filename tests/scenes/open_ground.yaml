@@ -6,5 +6,5 @@ station:
 emitters:
   - name: ir_bulb
     position: [0.0, 0.0, 0.05]
-    radiant_power_w: 1.09  # the calibrated IR bulb (aira_drake.emitters)
+    radiant_power_w: 1.09  # the calibrated IR bulb (aira_drake.light.emitters)
     pattern: !PaperSource {name: ir_bulb}

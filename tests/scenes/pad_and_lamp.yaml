@@ -8,7 +8,7 @@ station:
 emitters:
   - name: ir_bulb
     position: [0.0, 0.0, 0.05]
-    radiant_power_w: 0.73  # the calibrated IR bulb (aira_drake.emitters)
+    radiant_power_w: 0.73  # the calibrated IR bulb (aira_drake.light.emitters)
     pattern: !PaperSource {name: ir_bulb}
   - name: lamp
     position: [3.0, 0.0, 0.05]

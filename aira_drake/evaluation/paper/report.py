@@ -1,0 +1,367 @@
+"""The figures and the comparison report of a paper run (``scripts/figures.py``,
+``scripts/report.py``): every simulated number is computed here from the rows and
+light results on disk, never typed in.
+"""
+
+import dataclasses
+import datetime
+import json
+from pathlib import Path
+
+from systems.run import paper_episodes as pe
+from aira_drake.evaluation.paper import metrics as pm
+from aira_drake.evaluation.paper import plots as pp
+from aira_drake.evaluation import power
+from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
+from systems.run.paper import FIGURES, load_trajectories, operating_ranges
+from aira_drake.evaluation.paper.values import PAPER_VALUES, PaperValue
+from aira_drake.scene.schema import load_scene
+
+AGREE_LOW, AGREE_HIGH = 0.67, 1.5  # sim / paper within this band: "agrees"
+MIN_COVERAGE = 0.5  # a mean time or error needs touchdowns in half the episodes
+
+# How each paper value is compared: a ratio band, a bound, or an order of magnitude.
+COMPARISON = {"npd_time_gap": "at_most", "lf_error_ratio": "at_least",
+              "power_per_pd": ("between", 1e-6, 1e-3), "power_vision": ("between", 1e-3, 1.0),
+              # success counts out of 10: within one run of the paper's count
+              **{f"nlos_env{k}": ("within", 1.0) for k in range(1, 6)}}
+
+# Likely reasons, written once per quantity (not per run), shown where they disagree.
+REASONS = {
+    "lf_bulb": "Landing time follows our ArPD law's tuning on an ideal drone: centring "
+               "capped at 0.3 m/s, then a 0.25 m/s descent from 1.1 m (~4 s) once the "
+               "readings are equal; the paper's Gazebo drone and law need not share them.",
+    "lf": "The VCSEL fields are documented shape guesses (aira_drake/light/emitters.py), not "
+          "the paper's measured maps. In them our ArPD law mostly hovers on an off-centre "
+          "crest (timeout) or finds no light above its noise floor near the dark centre "
+          "(lost) instead of landing off-centre as in the paper: it descends only once "
+          "the readings are equal for 0.3 s.",
+    "npd": "Our ArPD law centres at a capped speed and then descends for ~4 s whatever the "
+           "PD count; with the datasheet noise alone the gradient is clean at 1.1 m even "
+           "with 3 PDs, so more PDs buy little time.",
+    "tilt": "For a cosine-response PD and a point source the reading peaks when the PD "
+            "faces the source, best tilt = atan(h / r) exactly (the simulation reproduces "
+            "this closed form), so side-facing wins only for r >> h and downward only "
+            "nearly overhead. The paper's sharper switch points to a narrower real "
+            "angular response (PD package, filters) or shading by the frame; the paper "
+            "gives no angular response and none is modelled.",
+    "yaw": "Only the OPT101's datasheet noise limits the sweep here: no drone wobble, "
+           "drift or IR height-sensor pulses while turning, so the downward PD's 8 cm "
+           "lever arm still resolves the gradient metres out and the side-facing PD "
+           "works to a few cm; the paper's 0.9 m boundary is a real-flight effect.",
+    "yaw_side_max": "The bulb power is calibrated to the paper's 40 m (one ADC step of "
+                    "direct light at 40 m, aira_drake/light/emitters.py): agreement here is by "
+                    "construction; the rms criterion (10 deg) ends the range earlier.",
+    "los_time": "Landing time in the simulation is set by the guidance tuning (0.3 m/s "
+                "centring cap, 0.25 m/s descent) on an ideal drone; no hardware latency "
+                "(Rosetta Drone/MAVLink) slows it.",
+    "los_error": "The drone's own state estimate is ideal (no drift, wind or IR "
+                 "height-sensor interference), so touchdowns are millimetres from the "
+                 "centre; the paper's 7-9 cm come from position-hold drift that is not "
+                 "modelled (README, Physics).",
+    "range": "ArPD range here ends only where the gradient sinks into the datasheet noise "
+             "or the law times out; on real drones ArPD6 lost the station past 0.9 m "
+             "(drift and wobble swamp the small array contrast). AIRA's range is bounded "
+             "by the grid (the hall's walls at 15 m).",
+    "range_ratio": "The paper's own numbers give 11.1 / 0.6 = 18.5, not 9.3; the "
+                   "conclusion may use a different height's camera range.",
+    "nlos": "The environments' dimensions are guesses documented in scenes/nlos_env*.yaml "
+            "(the paper gives none); reflections are Lambertian with ordinary "
+            "reflectances, and the corner (env5) pulls the drone towards the lit far wall.",
+    "power_per_pd": "The OPT101's amplifier draws 120 uA typ: at the board's 5 V that is "
+                    "0.6 mW per PD, hundreds of uW, so 'uW level' holds only as 'under "
+                    "1 mW'; the photocurrent itself is nanoamperes.",
+    "power_vision": "A camera module alone draws ~0.17 W and tag detection on a small "
+                    "computer about 1 W more: the vision side is watts, not milliwatts; "
+                    "the paper understates the gap.",
+}
+
+
+@dataclasses.dataclass
+class Quantity:
+    paper: PaperValue
+    simulated: float | None
+    command: str
+    note: str = ""  # why the value is missing
+    detail: str = ""  # what it was computed from (touchdowns of episodes, runs)
+    # Fraction of the episodes behind a mean that touched down: a mean over a few
+    # touchdowns of many episodes does not stand for the method.
+    coverage: float = 1.0
+
+    @property
+    def ratio(self) -> float | None:
+        if self.simulated is None or self.paper.value == 0:
+            return None
+        return self.simulated / self.paper.value
+
+    @property
+    def verdict(self) -> str:
+        if self.simulated is None:
+            return "not available"
+        if self.coverage < MIN_COVERAGE:
+            return "disagrees (most episodes did not touch down)"
+        kind = COMPARISON.get(self.paper.key, "ratio")
+        if kind == "at_most":
+            return "agrees" if self.simulated <= self.paper.value else "disagrees"
+        if kind == "at_least":
+            return "agrees" if self.simulated > self.paper.value else "disagrees"
+        if isinstance(kind, tuple) and kind[0] == "within":
+            return ("agrees" if abs(self.simulated - self.paper.value) <= kind[1] + 1e-9
+                    else "disagrees")
+        if isinstance(kind, tuple):
+            return "agrees" if kind[1] <= self.simulated <= kind[2] else "disagrees"
+        if self.paper.value == 0:
+            return "agrees" if self.simulated == 0 else "disagrees"
+        return "agrees" if AGREE_LOW <= self.ratio <= AGREE_HIGH else "disagrees"
+
+
+def _reason(key: str) -> str:
+    for prefix in sorted(REASONS, key=len, reverse=True):
+        if key == prefix or key.startswith(prefix):
+            return REASONS[prefix]
+    if key.startswith("los_") and key.endswith("_time"):
+        return REASONS["los_time"]
+    if key.startswith("los_") and key.endswith("_error"):
+        return REASONS["los_error"]
+    return ""
+
+
+def _rows(out_dir, experiment):
+    return pe.load_rows(pe.experiment_csv(out_dir, experiment))
+
+
+def _servo_fraction(out_dir) -> tuple[float, str]:
+    tracks = load_trajectories(out_dir, "los").get("aira", [])
+    if not tracks:
+        return 0.2, "assumed 0.2 (no AIRA trajectory recorded)"
+    tr = tracks[0]
+    f = power.servo_moving_fraction(tr["tilt"], tr["t_tilt"])
+    return f, f"measured from one AIRA flight's tilt log: {f:.2f}"
+
+
+def simulated_quantities(grid: PaperGrid, out_dir, command_prefix: str) -> list[Quantity]:
+    out = Path(out_dir)
+    light_path = out / "light.json"
+    light = json.loads(light_path.read_text()) if light_path.is_file() else None
+    lf = pm.group_by(_rows(out, "light_field"), "scene")
+    by_source = {}
+    for scene, rows in lf.items():
+        by_source.setdefault(pe.scene_source(scene), []).extend(rows)
+    vcsel = [r for s, rows in by_source.items() if s != "ir_bulb" for r in rows]
+    npd = pm.group_by(_rows(out, "num_pd"), "rig")
+    los = pm.group_by(_rows(out, "los"), "rig")
+    ranges = operating_ranges(grid, out)
+    nlos = pm.group_by(_rows(out, "nlos"), "scene")
+    unavailable = set(pe.unavailable_rigs(grid))
+
+    def cmd(stage):
+        return f"`{command_prefix} --only {stage}`"
+
+    def ratio_or_none(a, b):
+        return None if a is None or b in (None, 0) else a / b
+
+    details, coverage = {}, {}
+
+    def counted(key, rows):
+        n_touch = sum(map(pm.is_touchdown, rows))
+        details[key] = f"{n_touch} touchdowns of {len(rows)} episodes"
+        coverage[key] = n_touch / len(rows) if rows else 0.0
+        return rows
+
+    def los_value(rig, column):
+        key = f"los_{rig}_{column}"
+        rows = counted(key, pm.rows_within(los.get(rig, []), ranges.get(rig)))
+        return (pm.mean_landing_time_s(rows) if column == "time"
+                else pm.mean_landing_error_m(rows))
+
+    values = {
+        "lf_bulb_time": pm.mean_landing_time_s(counted("lf_bulb_time",
+                                                       by_source.get("ir_bulb", []))),
+        "lf_vcsel_time": pm.mean_landing_time_s(counted("lf_vcsel_time", vcsel)),
+        "lf_error_ratio": ratio_or_none(pm.mean_landing_error_m(vcsel),
+                                        pm.mean_landing_error_m(by_source.get("ir_bulb", []))),
+        "npd_arpd3_time": pm.mean_landing_time_s(counted("npd_arpd3_time",
+                                                         npd.get("arpd3", []))),
+        "npd_arpd16_time": pm.mean_landing_time_s(counted("npd_arpd16_time",
+                                                          npd.get("arpd16", []))),
+        "range_aira": ranges.get("aira"), "range_arpd6": ranges.get("arpd6"),
+        "range_apriltag": ranges.get("apriltag"),
+        "range_ratio": ratio_or_none(ranges.get("aira"), ranges.get("apriltag")),
+    }
+    coverage["lf_error_ratio"] = coverage.get("lf_vcsel_time", 1.0)
+    details["lf_error_ratio"] = details.get("lf_vcsel_time", "")
+    farthest = max(grid.range.distances_m)
+    for rig in ("aira", "arpd6", "apriltag"):
+        if ranges.get(rig) is not None and ranges[rig] >= farthest - 1e-9:
+            details[f"range_{rig}"] = "the grid's farthest distance: a lower bound"
+    a3, a16 = values["npd_arpd3_time"], values["npd_arpd16_time"]
+    values["npd_time_gap"] = None if a3 is None or a16 is None else a3 - a16
+    for rig in ("arpd3", "arpd6", "apriltag"):
+        values[f"los_{rig}_time"] = los_value(rig, "time")
+        values[f"los_{rig}_error"] = los_value(rig, "error")
+    if light is not None:
+        values["tilt_side_beyond"] = light["tilt"]["side_beyond_m"]
+        values["tilt_down_within"] = light["tilt"]["down_within_m"]
+        side, down = light["yaw"]["side_band_m"], light["yaw"]["down_band_m"]
+        values["yaw_side_lower"] = side[0] if side else None
+        values["yaw_side_max"] = side[1] if side else None
+        values["yaw_down_upper"] = down[1] if down else None
+    for k in range(1, 6):
+        rows = nlos.get(f"nlos_env{k}.yaml", [])
+        values[f"nlos_env{k}"] = 10.0 * pm.success_fraction(rows) if rows else None
+        details[f"nlos_env{k}"] = f"{sum(map(pm.is_success, rows))} of {len(rows)} runs"
+    fraction, _ = _servo_fraction(out)
+    budgets = {b.method: b for b in power.sensing_budgets(fraction)}
+    values["power_per_pd"] = power.OPT101.power_w
+    values["power_vision"] = budgets["apriltag (Pi camera + Pi Zero 2 W)"].total_w
+
+    stage_of = {"lf": "light_field", "npd": "num_pd", "tilt": "light", "yaw": "light",
+                "los": "los", "range": "range", "nlos": "nlos", "power": "report"}
+    quantities = []
+    for pv in PAPER_VALUES:
+        stage = stage_of[pv.key.split("_", 1)[0]]
+        note = ""
+        if values.get(pv.key) is None and "apriltag" in pv.key and "apriltag" in unavailable:
+            note = "not available: rig 'apriltag' is not in aira_drake.guidance.rigs yet"
+        elif values.get(pv.key) is None:
+            note = "not available in this run (" + details.get(pv.key, "no rows") + ")"
+        quantities.append(Quantity(pv, values.get(pv.key), cmd(stage), note,
+                                   details.get(pv.key, ""), coverage.get(pv.key, 1.0)))
+    return quantities
+
+
+def _num(value):
+    return "—" if value is None else f"{value:.3g}"
+
+
+def make_figures(grid: PaperGrid, out_dir) -> list[Path]:
+    """Writes the eight PNGs that have data; returns their paths."""
+    out = Path(out_dir)
+    light_path = out / "light.json"
+    light = json.loads(light_path.read_text()) if light_path.is_file() else None
+    ranges = operating_ranges(grid, out)
+    written = []
+    rows = _rows(out, "light_field")
+    if rows:
+        written.append(pp.plot_light_field_comparison(
+            rows, load_trajectories(out, "light_field"), out / FIGURES[1]))
+    rows = _rows(out, "num_pd")
+    if rows:
+        written.append(pp.plot_num_pd(rows, load_trajectories(out, "num_pd"), out / FIGURES[2]))
+    if light is not None:
+        written.append(pp.plot_tilt_sweep(light, out / FIGURES[3]))
+        written.append(pp.plot_yaw_sweep(light, out / FIGURES[4]))
+        written.append(pp.plot_directions(light, _rows(out, "directions"), out / FIGURES[5],
+                                          ranges))
+    rows = _rows(out, "los")
+    if rows:
+        written.append(pp.plot_los(rows, out / FIGURES[6], ranges))
+    rows = _rows(out, "range")
+    if rows:
+        written.append(pp.plot_operating_range(rows, out / FIGURES[7],
+                                               grid.range.reliable_fraction))
+    rows = _rows(out, "nlos")
+    if rows:
+        scenes = {Path(env.scene).name: load_scene(repo_path(env.scene))
+                  for env in grid.nlos.envs}
+        written.append(pp.plot_nlos(rows, load_trajectories(out, "nlos"), scenes,
+                                    out / FIGURES[8]))
+    return written
+
+
+FIGURE_TEXT = {
+    1: "Light-field comparison: ArPD6 from every start of one quadrant at 1.1 m, once per "
+       "light source (heat maps: landing error, landing time; bottom: example paths).",
+    2: "Number of photodiodes (ArPD3 to ArPD16, bulb): heat maps, example paths and "
+       "landing-time distributions.",
+    3: "Photodiode tilt against the reading at several ground distances, 1 m high "
+       "(direct light, free field), and the tilt of the largest reading.",
+    4: "360 deg yaw sweeps at 1.2 m of a side-facing (0 deg) and a downward (90 deg) PD, "
+       "and the rms azimuth error of one noisy turn against distance.",
+    5: "Estimated movement directions at 1 m (ArPD vector from noisy readings; camera "
+       "rigs: the first metres flown) and the CDF of direction error inside each "
+       "method's operating range (figure 7).",
+    6: "End-to-end LOS landings within each method's operating range: landing scatter, "
+       "error CDF, landing time against ground distance per height.",
+    7: "Operating range: fraction landed on the pad against ground distance at 1 m, and "
+       "the largest distance that lands reliably.",
+    8: "NLOS: example AIRA paths (3 reflection bounces) and successes per environment.",
+}
+
+
+def write_report(grid: PaperGrid, out_dir) -> Path:
+    out = Path(out_dir)
+    manifest_path = out / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+    prefix = manifest.get("command_prefix", f"python scripts/paper.py --grid {grid.name} "
+                          f"--out {out}")
+    quantities = simulated_quantities(grid, out, prefix)
+    lines = [f"# AIRA-Drake against the AIRA paper ({grid.name} grid)", "",
+             f"Generated {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC "
+             f"by `{manifest.get('command', prefix)}`.",
+             f"Stage wall times (s): {manifest.get('stage_wall_s', {})}.",
+             f"Rigs not available (left out of every figure): "
+             f"{', '.join(manifest.get('unavailable_rigs', [])) or 'none'}.", "",
+             "Definitions: a *success* lands on the 20 x 25 cm pad; *landing time* is from "
+             "the start to touchdown (for ArPD rigs the whole flight is the final leg); the "
+             f"*operating range* is the largest grid distance at 1 m height where at least "
+             f"{grid.range.reliable_fraction:.0%} of the trials succeed, and every nearer "
+             f"distance too. A value *agrees* when simulated / paper lies in "
+             f"[{AGREE_LOW}, {AGREE_HIGH}] (bounds and orders of magnitude as marked; NLOS "
+             "success counts within one run of ten); a "
+             f"mean time or error over fewer than {MIN_COVERAGE:.0%} touchdowns of its "
+             "episodes disagrees. No parameter was tuned to any number below.", "",
+             "## Paper against simulation", "",
+             "Simulated values are in the paper value's unit.", "",
+             "| fig | quantity | paper | simulated | ratio | verdict | reproduced by |",
+             "|---|---|---|---|---|---|---|"]
+    for q in quantities:
+        paper = f"{_num(q.paper.value)} {q.paper.unit}" + (" (inferred)" if q.paper.inferred
+                                                            else "")
+        verdict = q.verdict if not q.note else q.note
+        sim = _num(q.simulated) + (f" ({q.detail})" if q.detail and not q.note else "")
+        lines.append(f"| {q.paper.figure or '-'} | {q.paper.quantity} | {paper} | "
+                     f"{sim} | {_num(q.ratio)} | {verdict} | {q.command} |")
+    lines += ["", "Sources of the paper values (section: sentence):", ""]
+    for q in quantities:
+        lines.append(f"- `{q.paper.key}` ({q.paper.section}): \"{q.paper.quote}\"")
+    for number, name in FIGURES.items():
+        lines += ["", f"## Figure {number}", "", FIGURE_TEXT[number], ""]
+        lines.append(f"![figure {number}]({name})" if (out / name).is_file()
+                     else "(not produced: no data for it in this run)")
+        disagree = [q for q in quantities if q.paper.figure == number
+                    and q.verdict.startswith("disagrees")]
+        missing = [q for q in quantities if q.paper.figure == number and q.note]
+        reasons = sorted({_reason(q.paper.key) for q in disagree} - {""})
+        if disagree:
+            lines += ["", "Disagrees with the paper: " + ", ".join(
+                f"{q.paper.quantity} ({_num(q.simulated)} against {_num(q.paper.value)} "
+                f"{q.paper.unit})" for q in disagree) + ". Likely reason: " + " ".join(reasons)]
+        for q in missing:
+            lines += ["", f"{q.paper.quantity}: {q.note}."]
+    lines += _power_section(out, quantities)
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _power_section(out, quantities) -> list[str]:
+    fraction, how = _servo_fraction(out)
+    lines = ["", "## Sensing power", "",
+             f"Current x supply for each part (servo moving fraction {how}; 'moving' is any "
+             "tilt rate above 3 deg/s, charged at the light-load moving current: an upper "
+             "estimate, as slow tracking draws less). Paper claim: "
+             "\"uW level\" per PD against \"mW level\" for vision.", "",
+             "| method | part | count | power (W) | basis | source |", "|---|---|---|---|---|---|"]
+    for budget in power.sensing_budgets(fraction):
+        for line in budget.lines:
+            lines.append(f"| {budget.method} | {line.draw.name} | {line.count:.3g} | "
+                         f"{line.power_w:.3g} | {line.draw.basis} | {line.draw.source} |")
+        lines.append(f"| **{budget.method}** | **total** | | **{budget.total_w:.3g}** | | |")
+    for q in quantities:
+        if q.paper.key.startswith("power") and q.verdict.startswith("disagrees"):
+            lines += ["", f"{q.paper.quantity}: {_num(q.simulated)} W — {_reason(q.paper.key)}"]
+    lines += ["", "The servo, not the photodiodes, dominates AIRA's and MPD's budget; "
+              "without it (ArPD3) the sensing board needs a few mW, hundreds of times "
+              "less than the camera baselines (the paper: the motors draw Watt-level power)."]
+    return lines

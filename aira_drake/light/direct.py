@@ -1,0 +1,130 @@
+"""Direct (line-of-sight) light transport from point emitters to point receivers.
+
+For a receiver at p with unit normal n, each emitter S at p_S contributes
+
+    E_S = k_S * I_S(theta) * r(cos psi) / d^2 * T_glass * V
+
+(e.g. Kahn and Barry 1997, "Wireless infrared communications", eq. for the LOS gain),
+where d = |p - p_S|, theta is the angle off the emitter axis, psi the incidence angle at
+the receiver (cos psi = n . (p_S - p) / d), r the receiver's relative angular response
+(cos psi for an ideal cosine receiver), zero for psi beyond the field of view or behind
+the receiver, T_glass the station glass transmission along the segment, V = 0 when the
+scene mesh blocks the segment and 1 otherwise, and k_S an optional power scale of the
+emitter (a bulb switched off or flickering). Units: I in W/sr, E in W/m^2.
+
+Reflections (the diffuse, multi-bounce part) are a separate, later computation.
+"""
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from aira_drake.scene.geometry import (SURFACE_EPSILON_M, SceneGeometry, glass_transmission,
+                                 glass_transmission_one)
+
+
+def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, normals_W, *,
+                      fov_deg: float = 90.0,
+                      angular_response: Callable[[np.ndarray], np.ndarray] | None = None,
+                      emitter_power_scale=None) -> np.ndarray:
+    """(N,) W/m^2: direct irradiance on receivers at points_W facing normals_W.
+
+    Args:
+        geometry: the scene's optical mesh (occlusion) and station (glass).
+        emitters: emitters.PointEmitter list (p_WS, intensity_w_sr(directions)).
+        points_W: (N, 3) m, receiver positions. A point lying on a surface works: the
+            occlusion test starts SURFACE_EPSILON_M off it along its normal.
+        normals_W: (N, 3) receiver normals (any non-zero length).
+        fov_deg: deg, receiver field of view (half-angle from the normal).
+        angular_response: cos_psi (K,) -> relative response (K,); default the ideal
+            cosine receiver, response = cos psi. The FOV cut-off applies in any case.
+        emitter_power_scale: (len(emitters),) multiplies each emitter's power.
+    """
+    p = np.asarray(points_W, float).reshape(-1, 3)
+    n = np.asarray(normals_W, float).reshape(-1, 3)
+    n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    E = np.zeros(len(p))
+    if len(p) == 0:
+        return E
+    cos_fov = math.cos(math.radians(min(max(fov_deg, 0.0), 180.0)))
+    # Occlusion rays start just off the receiver, so a receiver lying on a surface is
+    # not hidden by it. One emitter at a time: scenes hold one or two, and the per-call
+    # overhead (a few receivers, thousands of calls per episode) is what costs here.
+    if len(p) <= _FEW_RECEIVERS:
+        return _direct_irradiance_few(geometry, emitters, p, n, cos_fov, angular_response,
+                                      emitter_power_scale)
+    p_ray = p + SURFACE_EPSILON_M * n
+    for j, emitter in enumerate(emitters):
+        k = 1.0 if emitter_power_scale is None else float(emitter_power_scale[j])
+        if k == 0.0:
+            continue
+        v = p - emitter.p_WS  # (N, 3) source -> receiver
+        d2 = np.einsum("ij,ij->i", v, v)
+        d = np.sqrt(d2)
+        u = v / np.where(d > 0.0, d, 1.0)[:, None]  # unit, leaving the source
+        cos_psi = -np.einsum("ij,ij->i", u, n)  # the receiver sees the source along -u
+        # Segments shorter than both occlusion epsilons cannot be blocked; count them out.
+        visible = (cos_psi > 0.0) & (cos_psi >= cos_fov) & (d > 2.5 * SURFACE_EPSILON_M)
+        if not visible.all():
+            if not visible.any():
+                continue
+            idx = np.flatnonzero(visible)
+        else:
+            idx = slice(None)
+        c = cos_psi[idx]
+        blocked = geometry.occluded_rays(p_ray[idx], -u[idx], d[idx] - SURFACE_EPSILON_M)
+        response = c if angular_response is None else np.asarray(angular_response(c), float)
+        E[idx] += np.where(blocked, 0.0, k * response / d2[idx]
+                           * emitter.intensity_w_sr_unit(u[idx])
+                           * glass_transmission(geometry.station, emitter.p_WS, p[idx]))
+    return E
+
+
+# Up to this many receivers direct_irradiance works receiver by receiver with the math
+# module: a simulation step asks about 1-16 photodiodes, and numpy's fixed cost per
+# array operation (~5 us) is then most of the time.
+_FEW_RECEIVERS = 16
+
+
+def _direct_irradiance_few(geometry, emitters, p, n, cos_fov, angular_response,
+                           emitter_power_scale) -> np.ndarray:
+    """direct_irradiance for a few receivers (n already unit); the same formula."""
+    E = np.zeros(len(p))
+    points, normals = p.tolist(), n.tolist()
+    for j, emitter in enumerate(emitters):
+        k = 1.0 if emitter_power_scale is None else float(emitter_power_scale[j])
+        if k == 0.0:
+            continue
+        sx, sy, sz = emitter.p_WS.tolist()
+        idx, origins, toward, lengths, cosines, d2s, glass = [], [], [], [], [], [], []
+        for i, ((px, py, pz), (nx, ny, nz)) in enumerate(zip(points, normals)):
+            vx, vy, vz = px - sx, py - sy, pz - sz
+            d2 = vx * vx + vy * vy + vz * vz
+            d = math.sqrt(d2)
+            if d <= 2.5 * SURFACE_EPSILON_M:
+                continue
+            ux, uy, uz = vx / d, vy / d, vz / d
+            cos_psi = -(ux * nx + uy * ny + uz * nz)
+            if cos_psi <= 0.0 or cos_psi < cos_fov:
+                continue
+            idx.append(i)
+            origins.append((px + SURFACE_EPSILON_M * nx, py + SURFACE_EPSILON_M * ny,
+                            pz + SURFACE_EPSILON_M * nz))
+            toward.append((-ux, -uy, -uz))
+            lengths.append(d - SURFACE_EPSILON_M)
+            cosines.append(cos_psi)
+            d2s.append(d2)
+            glass.append(glass_transmission_one(geometry.station, (sx, sy, sz), (px, py, pz)))
+        if not idx:
+            continue
+        u = -np.array(toward)
+        blocked = geometry.occluded_rays(np.array(origins), -u, np.array(lengths)).tolist()
+        c = np.array(cosines)
+        response = (cosines if angular_response is None
+                    else np.asarray(angular_response(c), float).tolist())
+        intensity = emitter.intensity_w_sr_unit(u).tolist()
+        for m, i in enumerate(idx):
+            if not blocked[m]:
+                E[i] += k * response[m] * intensity[m] * glass[m] / d2s[m]
+    return E

@@ -1,0 +1,186 @@
+"""The paper's remedy for the altimeter's bursts: a rolling minimum that keeps the
+readings taken while the emitter is off and interpolates across the bursts.
+
+Paper, "Platform for Sensing Light Fields on Drones", item 2: "we take a rolling minimum
+average to capture PD measurements when the IR laser turns off and interpolate segments
+where the IR laser turns on". Per photodiode, at each ADC sample k:
+
+1. rolling minimum m_k over the last W samples. W spans one altimeter period plus one
+   sample (``window_samples``), so the window always holds a sample taken with the
+   emitter off (the burst is shorter than the period): m_k is an off-level, biased low
+   by the noise and, on a falling signal, lagging by up to W samples.
+2. the expected level: the least-squares line through the window's clean samples,
+   extended to sample k (so a rising or falling light is followed, not lagged).
+3. the sample is *clean* (taken with the emitter off) when it exceeds neither the
+   expected level nor m_k by more than a threshold tau = k sigma + r (level - dark);
+   m_k lets a genuine step of the light through, and so does the rule that a burst,
+   shorter than the period, leaves a clean sample in every window: W samples in a row
+   above the trend are the light rising, and are re-filed as clean (a rise that starts
+   faster than tau per sample is thus followed W samples late). A burst adds a jump;
+   a burst smaller than tau passes, so the error left is bounded by tau.
+4. the output: with ``delay_samples`` D = 0 (causal, no latency), a clean sample as it
+   is and a burst sample replaced by the expected level (linear interpolation carried
+   across the burst from the clean samples before it, never above the sample: a burst
+   only adds light); with D > 0 it reports sample k - D, a burst sample there linearly
+   interpolated between the clean samples around it (the paper's interpolation, at D
+   samples of latency the guidance does not know about).
+
+The filter knows the altimeter's period (the drone's designer does) but not its phase.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class ReadingFilterParams:
+    """The rolling-minimum burst filter between the photodiode ADC and the guidance."""
+
+    # The paper's remedy, for when the altimeter's bursts are on (AltimeterParams); off
+    # by default with them. Without bursts it changes ~2 % of the samples (noise above
+    # its threshold), statistically harmless (env5: 15 of 20 seeds against 16) but it
+    # reshuffles which of the regression's ten NLOS seeds land (6 of 10, below its 8).
+    enabled: bool = False
+    # s, the interference's period the window must span: the altimeter's 100 ms
+    # inter-measurement period (aira_drake/sensing/altimeter.py).
+    burst_period_s: float = 0.100
+    # Threshold above the reference, in units of noise_rms_v. 3 sigma: a clean sample is
+    # taken for a burst with probability ~2 % (difference of two noisy samples).
+    noise_sigmas: float = 3.0
+    # V rms, the OPT101's dark output noise (SBBS002: 300 uVrms), the noise of one sample.
+    noise_rms_v: float = 300e-6
+    # Plus this fraction of the level above dark: the light may depart from the trend
+    # between samples (a yaw sweep at 90 deg/s bends a cosine lobe by a few % per 20 ms;
+    # the paper's NLOS line-of-sight "exponential jump" grows by several % per sample and
+    # must not be taken for a burst). A burst under 10 % of the light passes.
+    relative_step: float = 0.10
+    # samples of latency for the interpolation (0: causal, hold the last clean sample).
+    delay_samples: int = 0
+
+
+def window_samples(params: ReadingFilterParams, sample_rate_hz: float) -> int:
+    """W: samples per burst period (rounded up) plus one."""
+    return int(math.ceil(params.burst_period_s * sample_rate_hz - 1e-9)) + 1
+
+
+def validate_reading_filter(params: ReadingFilterParams, sample_rate_hz: float) -> None:
+    """Raises ValueError naming the field that cannot be used."""
+    if not params.burst_period_s > 0:
+        raise ValueError(f"burst_period_s must be > 0, got {params.burst_period_s}")
+    if params.noise_sigmas < 0 or params.noise_rms_v < 0 or params.relative_step < 0:
+        raise ValueError("noise_sigmas, noise_rms_v and relative_step must be >= 0")
+    w = window_samples(params, sample_rate_hz)
+    if not 0 <= params.delay_samples < w:
+        raise ValueError(f"delay_samples must lie in [0, {w - 1}] (the window holds {w} "
+                         f"samples), got {params.delay_samples}")
+
+
+@dataclasses.dataclass(frozen=True)
+class FilterMemory:
+    """The filter's memory per photodiode; never mutated (a step returns a new one)."""
+
+    recent_v: np.ndarray  # (W, N) V, last W samples, oldest first; NaN before filled
+    recent_clean: np.ndarray  # (W, N) bool, whether each was taken with the emitter off
+    last_clean_v: np.ndarray  # (N,) V, newest clean sample (NaN before the first)
+    # (N,) V, newest clean sample that has left the window (for interpolation)
+    before_window_v: np.ndarray
+
+    def __deepcopy__(self, memo):
+        # Never mutated, so the copies Drake makes of the state at every update may
+        # share it (a deep copy per 50 Hz sample cost ~5 % of an episode).
+        return self
+
+
+def initial_memory(num_photodiodes: int, window: int) -> FilterMemory:
+    nan = np.full((window, num_photodiodes), np.nan)
+    return FilterMemory(nan, np.zeros((window, num_photodiodes), bool),
+                        np.full(num_photodiodes, np.nan), np.full(num_photodiodes, np.nan))
+
+
+def _trend_prediction(recent_v, recent_clean, last_clean_v) -> np.ndarray:
+    """(N,) V, the clean samples' least-squares line in the window (all but the newest
+    row), evaluated at the newest row; the last clean sample where fewer than two."""
+    w = recent_v.shape[0]
+    t = np.arange(w - 1, dtype=float)[:, None]
+    weight = recent_clean[:-1].astype(float)
+    v = np.nan_to_num(recent_v[:-1])
+    count = weight.sum(axis=0)
+    safe = np.maximum(count, 1.0)
+    t_mean = (weight * t).sum(axis=0) / safe
+    v_mean = (weight * v).sum(axis=0) / safe
+    sxx = (weight * (t - t_mean) ** 2).sum(axis=0)
+    sxy = (weight * (t - t_mean) * (v - v_mean)).sum(axis=0)
+    slope = np.divide(sxy, sxx, out=np.zeros_like(sxx), where=sxx > 0)
+    line = v_mean + slope * (w - 1 - t_mean)
+    return np.where((count >= 2) & (sxx > 0), line, last_clean_v)
+
+
+def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
+                dark_v: float) -> tuple[FilterMemory, np.ndarray]:
+    """(new memory, (N,) V filtered readings) after the raw ADC readings `sample_v`."""
+    x = np.asarray(sample_v, float)
+    leaving_v, leaving_clean = memory.recent_v[0], memory.recent_clean[0]
+    recent = np.vstack([memory.recent_v[1:], x])
+    rolling_min = np.nanmin(recent, axis=0)
+    first = np.isnan(memory.last_clean_v)
+    last_clean = np.where(first, x, memory.last_clean_v)
+    flags_before = np.vstack([memory.recent_clean[1:], np.zeros(len(x), bool)])
+    expected = _trend_prediction(recent, flags_before, last_clean)
+    tau = (params.noise_sigmas * params.noise_rms_v
+           + params.relative_step * np.maximum(expected - dark_v, 0.0))
+    clean = first | (x <= np.maximum(expected, rolling_min) + tau)
+    # A burst is shorter than the period the window spans, so it leaves a clean sample
+    # in every window: a run of W flagged samples is the light rising, not a burst.
+    # Re-file the whole run as clean, so the trend follows the rise from here on.
+    rising = ~clean & ~flags_before[:-1].any(axis=0)
+    clean = clean | rising
+    # A burst only adds light: the light without it lies below the sample.
+    estimate = np.where(clean, x, np.minimum(np.maximum(expected, 0.0), x))
+    flags = np.vstack([memory.recent_clean[1:], clean])
+    flags[:, rising] = True
+    before = np.where(leaving_clean & ~np.isnan(leaving_v), leaving_v,
+                      memory.before_window_v)
+    new_memory = FilterMemory(recent, flags, np.where(clean, x, last_clean), before)
+    if params.delay_samples == 0:
+        return new_memory, estimate
+    return new_memory, _interpolated(recent, flags, before, params.delay_samples)
+
+
+def _interpolated(recent, flags, before, delay: int) -> np.ndarray:
+    """(N,) the value of sample k - delay: itself if clean, else linear between the
+    clean samples around it (held when none follows within the window)."""
+    w, n = recent.shape
+    j = w - 1 - delay
+    out = np.empty(n)
+    for p in range(n):
+        if flags[j, p]:
+            out[p] = recent[j, p]
+            continue
+        prev = np.flatnonzero(flags[:j, p])
+        nxt = np.flatnonzero(flags[j + 1:, p])
+        if prev.size:
+            i0, v0 = prev[-1], recent[prev[-1], p]
+        else:
+            i0, v0 = -1, before[p]
+        if np.isnan(v0):
+            out[p] = recent[j, p]
+        elif nxt.size:
+            i1 = j + 1 + nxt[0]
+            out[p] = v0 + (recent[i1, p] - v0) * (j - i0) / (i1 - i0)
+        else:
+            out[p] = v0
+    return out
+
+
+def filter_series(samples_v, params: ReadingFilterParams, sample_rate_hz: float,
+                  dark_v: float) -> np.ndarray:
+    """(K, N) filtered readings of a (K, N) series of raw readings, one row per sample."""
+    x = np.asarray(samples_v, float)
+    x = x.reshape(len(x), -1)
+    memory = initial_memory(x.shape[1], window_samples(params, sample_rate_hz))
+    out = np.empty_like(x)
+    for k, row in enumerate(x):
+        memory, out[k] = filter_step(memory, row, params, dark_v)
+    return out

@@ -1,8 +1,0 @@
-"""Lets `python scripts/x.py` run from a checkout even before `pip install -e .`."""
-
-import sys
-from pathlib import Path
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))

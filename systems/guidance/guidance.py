@@ -1,0 +1,161 @@
+"""The guidance law as a system: photodiode readings in, flight setpoints out."""
+
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from aira_drake import frames
+from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.evaluation.episode import on_pad
+
+
+class Guidance(LeafSystem):
+    """Runs one of the pure guidance laws of aira_drake.guidance.photodiode_law at a fixed rate.
+
+    The law's memory (phase, sweep logs, filters) and its latest command live in an
+    abstract state updated by a periodic unrestricted update; the outputs read it.
+
+    .. pydrake_system::
+
+        name: Guidance
+        input_ports:
+        - readings
+        - servo_tilt
+        - drone_state
+        output_ports:
+        - setpoint
+        - tilt_command
+        - phase
+
+    readings: (N,) V from the PhotodiodeArray. servo_tilt: (1,) rad measured tilt.
+    drone_state: (13,) free-body state as the drone estimates it (in the landing Diagram
+    systems.plant.state_estimator's, with the drifting velocity); the law's Estimate
+    (altimeter height above the surface below it, heading, velocity in H) is formed
+    from it here.
+    setpoint: (4,) [vx, vy, vz] m/s in the heading frame H and yaw rate rad/s.
+    tilt_command: (1,) rad. phase: (1,) index into aira_drake.guidance.photodiode_law.PHASES.
+    """
+
+    def __init__(self, rig, params: guidance.GuidanceParams, rate_hz: float, scene):
+        super().__init__()
+        self._rig = rig
+        self._dt = 1.0 / rate_hz
+        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
+        self._station = scene.station
+        self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
+        n = len(rig.mounts)
+        self._readings_port = self.DeclareVectorInputPort("readings", n)
+        self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
+        self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
+        initial_state = guidance.initial_guidance_state(rig, params)
+        initial = _Memory(initial_state, _hold_command(initial_state.phase))
+        self._memory_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
+        # The outputs read only the abstract state: cache them until it changes, not
+        # until the next time step (the episode monitor reads the phase every step).
+        depends_on_memory = {self.abstract_state_ticket(self._memory_index)}
+        self._setpoint_port = self.DeclareVectorOutputPort(
+            "setpoint", 4, self._calc_setpoint, prerequisites_of_calc=depends_on_memory)
+        self._tilt_command_port = self.DeclareVectorOutputPort(
+            "tilt_command", 1, self._calc_tilt_command,
+            prerequisites_of_calc=depends_on_memory)
+        self._phase_port = self.DeclareVectorOutputPort(
+            "phase", 1, self._calc_phase, prerequisites_of_calc=depends_on_memory)
+
+    def get_readings_input_port(self):
+        return self._readings_port
+
+    def get_tilt_input_port(self):
+        return self._tilt_port
+
+    def get_drone_state_input_port(self):
+        return self._state_port
+
+    def get_setpoint_output_port(self):
+        return self._setpoint_port
+
+    def get_tilt_command_output_port(self):
+        return self._tilt_command_port
+
+    def get_phase_output_port(self):
+        return self._phase_port
+
+    def set_params(self, context, params: guidance.GuidanceParams) -> None:
+        context.get_mutable_abstract_parameter(self._params_index).set_value(params)
+        self.reset_memory(context)
+
+    def reset_memory(self, context) -> None:
+        params = context.get_abstract_parameter(self._params_index).get_value()
+        initial_state = guidance.initial_guidance_state(self._rig, params)
+        context.get_mutable_abstract_state(self._memory_index).set_value(
+            _Memory(initial_state, _hold_command(initial_state.phase)))
+
+    def estimate(self, drone_state) -> guidance.Estimate:
+        """What the drone knows: altimeter height, heading, velocity in H."""
+        x = np.asarray(drone_state)
+        p_WB, v_WB = x[4:7], x[10:13]
+        yaw = frames.yaw_from_quaternion_wxyz(x[0:4])
+        support_z = self._floor_z
+        if self._station is not None and on_pad(p_WB, self._station):
+            support_z = self._station.position[2]
+        R_WB = frames.rotation_from_quaternion_wxyz(x[0:4])
+        return guidance.Estimate(altitude_m=float(p_WB[2] - support_z), yaw_rad=yaw,
+                                 v_H=frames.heading_velocity(v_WB, yaw), up_B=R_WB[2].copy())
+
+    def _update(self, context, state):
+        params = context.get_abstract_parameter(self._params_index).get_value()
+        memory = context.get_abstract_state(self._memory_index).get_value().state
+        new_memory, command = guidance.guidance_step(
+            self._rig, params, memory,
+            np.array(self._readings_port.Eval(context)),
+            float(self._tilt_port.Eval(context)[0]),
+            self.estimate(self._state_port.Eval(context)),
+            context.get_time(), self._dt)
+        state.get_mutable_abstract_state(self._memory_index).set_value(
+            _Memory(new_memory, command))
+
+    def law_state(self, context) -> guidance.GuidanceState:
+        """The guidance law's memory (phase history, line-of-sight jumps, ...)."""
+        return context.get_abstract_state(self._memory_index).get_value().state
+
+    def _command(self, context) -> guidance.Command:
+        return context.get_abstract_state(self._memory_index).get_value().command
+
+    def _calc_setpoint(self, context, output):
+        command = self._command(context)
+        v = command.v_H
+        output.SetFromVector([v[0], v[1], v[2], command.yaw_rate_rad_s])
+
+    def _calc_tilt_command(self, context, output):
+        output.SetFromVector([self._command(context).tilt_rad])
+
+    def _calc_phase(self, context, output):
+        output.SetFromVector([guidance.PHASES.index(self._command(context).phase)])
+
+
+class _Memory:
+    """The guidance law's state and latest command, shared rather than deep-copied.
+
+    Drake copies abstract state (deepcopy for Python values) whenever it clones a
+    context or prepares an update. guidance_step never mutates its input state or the
+    commands it returned (tests/test_guidance.py checks this), so a copy may share them:
+    copying costs nothing instead of a deep copy of every array at every update.
+    """
+
+    __slots__ = ("state", "command")
+
+    def __init__(self, state, command):
+        self.state = state
+        self.command = command
+
+    def __deepcopy__(self, memo):
+        return _Memory(self.state, self.command)
+
+    def __copy__(self):
+        return _Memory(self.state, self.command)
+
+
+def _hold_command(phase: str) -> guidance.Command:
+    """Hover in place, photodiode side-facing, before the first guidance update."""
+    return guidance.Command(v_H=np.zeros(3), yaw_rate_rad_s=0.0, tilt_rad=0.0, phase=phase)

@@ -1,0 +1,88 @@
+"""The drone's time-of-flight altimeter as stray light at the photodiodes."""
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from aira_drake.sensing import altimeter
+from aira_drake import frames
+from aira_drake.guidance import rigs
+from aira_drake.sensing.photodiode import AdcParams, Opt101Params
+
+
+_FLIP_YZ = np.array([1.0, -1.0, -1.0])  # column scales: R_WC = R_WB diag(1, -1, -1)
+
+
+class AltimeterStrayLight(LeafSystem):
+    """The altimeter's bursts, reflected by the floor, as each photodiode's ADC sees them.
+
+    At time t the output is, per photodiode, the burst's effective irradiance there
+    (aira_drake.sensing.altimeter.floor_stray_irradiance, for the drone's pose and servo tilt at
+    t) times the fraction of that photodiode's conversion window, in the round of
+    conversions read at t, during which the emitter was on. The PhotodiodeArray reads it
+    at its sample instants and adds it to the bulb's light.
+
+    .. pydrake_system::
+
+        name: AltimeterStrayLight
+        input_ports:
+        - drone_state
+        - servo_tilt
+        output_ports:
+        - stray_irradiance
+
+    drone_state: (13,) free-body state. servo_tilt: (1,) rad, the achieved tilt.
+    stray_irradiance: (N,) W/m^2, effective (in-band factor and angular response
+    applied). AltimeterParams (with its phase drawn) is an abstract parameter.
+    """
+
+    def __init__(self, rig: rigs.Rig, params: altimeter.AltimeterParams, adc: AdcParams,
+                 photodiode: Opt101Params, floor_z_m: float, floor_reflectance: float):
+        super().__init__()
+        altimeter.validate_altimeter(params)
+        if params.phase_s < 0:
+            raise ValueError("AltimeterStrayLight needs a drawn phase "
+                             "(altimeter.with_drawn_phase)")
+        self._rig_frames = rigs.RigFrames(rig)
+        self._n = len(rig.mounts)
+        self._adc = adc
+        self._pd = photodiode
+        self._floor_z = floor_z_m
+        self._floor_rho = floor_reflectance
+        self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
+        self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
+        self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
+        self._stray_port = self.DeclareVectorOutputPort("stray_irradiance", self._n,
+                                                        self._calc_stray)
+
+    def get_drone_state_input_port(self):
+        return self._state_port
+
+    def get_tilt_input_port(self):
+        return self._tilt_port
+
+    def get_stray_irradiance_output_port(self):
+        return self._stray_port
+
+    def set_params(self, context, params: altimeter.AltimeterParams) -> None:
+        context.get_mutable_abstract_parameter(self._params_index).set_value(params)
+
+    def _calc_stray(self, context, output):
+        params = context.get_abstract_parameter(self._params_index).get_value()
+        if not params.enabled:
+            output.SetFromVector(np.zeros(self._n))
+            return
+        starts = altimeter.conversion_window_starts_s(context.get_time(), self._n, self._adc)
+        fraction = altimeter.on_fraction(starts, self._adc.conversion_time_s, params)
+        if not np.any(fraction > 0):
+            output.SetFromVector(np.zeros(self._n))
+            return
+        R_WB, p_WB, _, _ = frames.split_drone_state(self._state_port.Eval(context))
+        n_B = self._rig_frames.normals_B(self._tilt_port.Eval(context)[0])
+        p_WP = p_WB + self._rig_frames.p_BP @ R_WB.T
+        p_WE = p_WB + R_WB @ np.asarray(params.position_B, float)
+        # The emitter points along -z_B: its cone frame is B turned half a turn about x_B.
+        E = altimeter.floor_stray_irradiance(
+            p_WE, R_WB * _FLIP_YZ, p_WP, n_B @ R_WB.T, self._floor_z, self._floor_rho,
+            params, self._pd)
+        output.SetFromVector(fraction * E)

@@ -1,0 +1,47 @@
+"""The command line: scripts/land.py and scripts/demo.py in a subprocess."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def run_script(*args, timeout=300):
+    return subprocess.run([sys.executable, *args], cwd=REPO, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_land_writes_json_with_the_public_fields_and_an_html_replay(tmp_path):
+    out_json, out_html = tmp_path / "ep.json", tmp_path / "ep.html"
+    proc = run_script("scripts/land.py", "--scene", "scenes/los_hall.yaml", "--rig", "arpd3",
+                      "--start", "0.4", "0.2", "1.1", "--seed", "4", "--json", str(out_json),
+                      "--html", str(out_html))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].startswith("landed: rig=arpd3")
+    data = json.loads(out_json.read_text())
+    for key in ("outcome", "landing_error_m", "landing_time_s", "sim_time_s",
+                "wall_time_s", "setup_time_s", "phases"):
+        assert key in data, key
+    assert data["outcome"] == "landed" and data["landing_error_m"] < 0.1
+    assert data["phases"][0][1] == "arpd" and data["phases"][-1][1] in ("descend", "landed")
+    html = out_html.read_text()
+    assert "<html" in html.lower() and len(html) > 100_000
+
+
+def test_land_accepts_a_named_start_of_the_scene(tmp_path):
+    out_json = tmp_path / "ep.json"
+    proc = run_script("scripts/land.py", "--rig", "arpd6", "--start", "near_0_8m",
+                      "--json", str(out_json))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out_json.read_text())["start_position_m"] == [0.8, 0.0, 1.1]
+
+
+def test_land_bad_input_is_one_clear_message():
+    proc = run_script("scripts/land.py", "--start", "nowhere")
+    assert proc.returncode == 2
+    assert "starts.nowhere" in proc.stderr and "no such start" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    proc = run_script("scripts/land.py", "--rig", "arpd1")
+    assert proc.returncode == 2 and "rig" in proc.stderr and "Traceback" not in proc.stderr

@@ -1,0 +1,141 @@
+"""The altimeter's bursts: stray irradiance against closed forms and an independent
+floor integral, the burst timing against the ADC's conversion windows, the system."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aira_drake.sensing import altimeter
+from aira_drake.sensing import photodiode
+from aira_drake.guidance import rigs
+
+PD = photodiode.Opt101Params()
+
+
+def test_quadrature_matches_the_closed_form_under_a_downward_emitter():
+    for h, half_angle, rho in ((0.3, 13.5, 0.3), (1.1, 13.5, 0.8), (2.0, 40.0, 0.5)):
+        params = altimeter.AltimeterParams(cone_half_angle_deg=half_angle, in_band_factor=1.0)
+        p = np.array([[0.0, 0.0, h]])
+        E = altimeter.floor_stray_irradiance(p[0], altimeter.frame_about([0, 0, -1]), p,
+                                             np.array([[0.0, 0.0, -1.0]]), 0.0, rho,
+                                             params, PD)
+        closed = altimeter.closed_form_nadir_irradiance(h, rho, params)
+        assert E[0] == pytest.approx(closed, rel=1e-9)
+    # A narrow cone tends to the point-spot value rho P / (pi h^2).
+    narrow = altimeter.AltimeterParams(cone_half_angle_deg=0.5)
+    assert altimeter.closed_form_nadir_irradiance(1.0, 0.3, narrow) == pytest.approx(
+        0.3 * narrow.optical_power_w / math.pi, rel=1e-4)
+
+
+def _floor_grid_integral(p_WE, axis, p_WP, n_WP, rho, params, half_width=3.0, cells=1200):
+    """The same irradiance by brute force over a floor grid: E_floor = I cos / r^2 in the
+    cone, re-emitted as rho E_floor / pi, seen with cos(beta) cos(psi) / d^2 (cosine PD)."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    s = (np.arange(cells) + 0.5) / cells * 2 * half_width - half_width
+    X, Y = np.meshgrid(s + p_WE[0], s + p_WE[1])
+    x = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+    r_vec = x - p_WE
+    r = np.linalg.norm(r_vec, axis=1)
+    in_cone = r_vec @ axis / r >= math.cos(math.radians(params.cone_half_angle_deg))
+    e_floor = np.where(in_cone, altimeter.burst_intensity_w_sr(params) * (-r_vec[:, 2]) / r**3,
+                       0.0)
+    to_pd = p_WP - x
+    d = np.linalg.norm(to_pd, axis=1)
+    cos_beta = to_pd[:, 2] / d
+    cos_psi = np.clip(-(to_pd @ n_WP) / d, 0.0, None)
+    dA = (2 * half_width / cells) ** 2
+    return float(np.sum(rho * e_floor / math.pi * cos_beta * cos_psi / d**2) * dA)
+
+
+def test_quadrature_matches_a_floor_integral_for_tilted_and_offset_geometry():
+    params = altimeter.AltimeterParams(in_band_factor=1.0)
+    p_WE = np.array([0.1, -0.05, 0.9])
+    axis = np.array([0.15, 0.05, -1.0])  # the drone pitched and rolled a few degrees
+    p_WP = np.array([0.14, -0.05, 0.9])
+    tilt = 0.7
+    n_WP = np.array([math.cos(tilt), 0.0, -math.sin(tilt)])
+    E = altimeter.floor_stray_irradiance(p_WE, altimeter.frame_about(axis), p_WP[None],
+                                         n_WP[None], 0.0, 0.4, params, PD, 8, 64)[0]
+    brute = _floor_grid_integral(p_WE, axis, p_WP, n_WP, 0.4, params)
+    assert E == pytest.approx(brute, rel=0.01)
+
+
+def test_stray_light_scales_with_reflectance_over_height_squared_and_spares_a_side_pd():
+    params = altimeter.AltimeterParams()
+    rig = rigs.make_rig("aira")
+    frames_B = rigs.RigFrames(rig)
+
+    def at(h, rho, tilt):
+        p_WP = frames_B.p_BP + [0.0, 0.0, h]
+        return altimeter.floor_stray_irradiance(
+            [0.0, 0.0, h - 0.02], altimeter.frame_about([0, 0, -1]), p_WP,
+            frames_B.normals_B(tilt), 0.0, rho, params, PD)
+
+    low, high = at(0.5, 0.3, math.pi / 2), at(1.0, 0.6, math.pi / 2)
+    # rho / h^2: (0.6 / 1.0^2) / (0.3 / 0.5^2) = 0.5, up to the 2 cm mount and 4 cm offsets
+    assert high[1] / low[1] == pytest.approx(0.5, rel=0.05)
+    # The side-facing motorized PD sees the spot at grazing incidence, half of it behind.
+    side = at(1.0, 0.3, 0.0)
+    assert side[0] < 0.05 * side[1]
+    # Default burst at 1.1 m over a 0.3 floor, downward PD: ~0.9 mV of OPT101 output.
+    volts_per_w_m2 = PD.responsivity_a_w * PD.active_area_m2 * PD.feedback_resistance_ohm
+    assert at(1.1, 0.3, math.pi / 2)[1] * volts_per_w_m2 == pytest.approx(0.9e-3, rel=0.1)
+
+
+def test_on_fraction_of_windows_against_the_square_wave():
+    params = altimeter.AltimeterParams(period_s=0.1, on_time_s=0.033, phase_s=0.02)
+    # On during [0.02, 0.053) + k 0.1.
+    assert altimeter.on_fraction(0.025, 0.004, params) == pytest.approx(1.0)
+    assert altimeter.on_fraction(0.06, 0.004, params) == pytest.approx(0.0)
+    assert altimeter.on_fraction(0.051, 0.004, params) == pytest.approx(0.5)  # 2 of 4 ms
+    assert altimeter.on_fraction(0.118, 0.004, params) == pytest.approx(0.5)  # next burst
+    assert altimeter.on_fraction(-0.1 + 0.03, 0.0, params) == 1.0
+    # Averaged over random windows, the fraction is the duty cycle.
+    starts = np.random.default_rng(0).uniform(0.0, 10.0, 20000)
+    assert altimeter.on_fraction(starts, 0.004, params).mean() == pytest.approx(0.33, abs=0.01)
+    # Windows tiling time exactly sum to the on-time.
+    tiles = np.arange(0.0, 1.0, 0.004)
+    assert altimeter.on_fraction(tiles, 0.004, params).sum() * 0.004 == pytest.approx(0.33)
+
+
+def test_conversion_windows_run_in_channel_order_and_end_at_the_sample():
+    adc = photodiode.AdcParams()
+    starts = altimeter.conversion_window_starts_s(1.0, 3, adc)
+    assert np.diff(starts) == pytest.approx([adc.channel_spacing_s] * 2)
+    assert starts[-1] + adc.conversion_time_s == pytest.approx(1.0)
+
+
+def test_drawn_phase_is_reproducible_and_inside_the_period():
+    params = altimeter.AltimeterParams()
+    a = altimeter.with_drawn_phase(params, np.random.default_rng(4))
+    b = altimeter.with_drawn_phase(params, np.random.default_rng(4))
+    assert a.phase_s == b.phase_s and 0.0 <= a.phase_s < params.period_s
+    fixed = altimeter.with_drawn_phase(altimeter.AltimeterParams(phase_s=0.01),
+                                       np.random.default_rng(4))
+    assert fixed.phase_s == 0.01
+
+
+def test_altimeter_system_outputs_the_burst_in_each_conversion_window():
+    from systems.light.altimeter import AltimeterStrayLight
+
+    rig = rigs.make_rig("arpd3")
+    adc = photodiode.AdcParams()
+    # A burst starting 2 ms into the 20 ms round read at t = 0.02: channel 0 converts
+    # over [0.006, 0.010) (fully on), channel 1 [0.011, 0.015), channel 2 [0.016, 0.020).
+    params = altimeter.AltimeterParams(enabled=True, phase_s=0.002, on_time_s=0.011)  # 2-13 ms
+    system = AltimeterStrayLight(rig, params, adc, PD, 0.0, 0.3)
+    context = system.CreateDefaultContext()
+    state = np.zeros(13)
+    state[0], state[6] = 1.0, 1.0  # identity quaternion, 1 m up
+    system.get_drone_state_input_port().FixValue(context, state)
+    system.get_tilt_input_port().FixValue(context, [0.0])
+    context.SetTime(0.02)
+    out = system.get_stray_irradiance_output_port().Eval(context)
+    frames_B = rigs.RigFrames(rig)
+    full = altimeter.floor_stray_irradiance(
+        [0, 0, 0.98], altimeter.frame_about([0, 0, -1]), frames_B.p_BP + [0, 0, 1.0],
+        frames_B.normals_B(0.0), 0.0, 0.3, params, PD)
+    assert out == pytest.approx(full * [1.0, 0.5, 0.0], rel=1e-9)
+    system.set_params(context, altimeter.AltimeterParams(phase_s=0.002, enabled=False))
+    assert np.all(system.get_stray_irradiance_output_port().Eval(context) == 0.0)

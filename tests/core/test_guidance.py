@@ -1,0 +1,339 @@
+"""Guidance laws in a small kinematic harness with an analytic light field (no Drake)."""
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.guidance import rigs
+from aira_drake.guidance.photodiode_law import Estimate, GuidanceParams
+from aira_drake.frames import wrap_angle
+from aira_drake.guidance.light_estimates import arpd_direction_H
+
+# --- The analytic light field ------------------------------------------------------
+SOURCE_W = np.array([0.0, 0.0, 0.05])  # m, bulb 5 cm above the floor (scene default)
+PAD_Z_M = 0.10  # m, top of the glass pad (scene default)
+PAD_HALF_M = (0.10, 0.125)  # m, half of the 20 x 25 cm pad
+K_ISO = 0.2  # isotropic part of the intensity, relative to the on-axis Lambertian part
+DARK_V = 7.5e-3  # V, OPT101 dark output (datasheet)
+NOISE_V = 0.3e-3  # V rms, OPT101 dark noise (datasheet)
+LSB_V = 125e-6  # V, ADC step
+SAT_V = 3.7  # V, OPT101 output swing at 5 V
+V_PER_W_M2 = 0.6 * 5.2e-6 * 1e6  # 0.6 A/W * 5.2 mm^2 * 1 MOhm
+# W/sr: a downward PD 1 m above the bulb reads 0.3 V: dark + V_PER_W_M2 * I0 (1 + K_ISO).
+I0_W_SR = (0.3 - DARK_V) / V_PER_W_M2 / (1.0 + K_ISO)
+
+# --- The kinematic drone -----------------------------------------------------------
+VELOCITY_TAU_S = 0.3  # s, first-order response of the velocity loop of a small drone
+SERVO_RATE_RAD_S = 5.0  # rad/s, below an SG90's ~10 rad/s no-load speed
+SKID_M = 0.02  # m, CoM above the skids
+DT_S = 0.04  # s, 25 Hz guidance (the scenario default)
+
+
+def irradiance_W_m2(p_W, n_W, power_scale=1.0):
+    """E = I(theta) max(cos psi, 0) / d^2 for the bulb at SOURCE_W, axis +z."""
+    d_vec = SOURCE_W - p_W
+    d = np.linalg.norm(d_vec, axis=1)
+    cos_psi = np.maximum(np.sum(n_W * d_vec, axis=1) / d, 0.0)
+    cos_theta = (p_W[:, 2] - SOURCE_W[2]) / d
+    intensity = power_scale * I0_W_SR * (np.maximum(cos_theta, 0.0) + K_ISO)
+    return intensity * cos_psi / d**2
+
+
+def rz(yaw):
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def readings_v(rig, p_WB, yaw, tilt, rng, power_scale=1.0, ambient_v=0.0):
+    """OPT101 + ADC outputs; ambient_v: a DC offset on every PD (room light, sun)."""
+    p_BP, n_B = rigs.photodiode_frames_B(rig, tilt)
+    R = rz(yaw)
+    E = irradiance_W_m2(p_WB + p_BP @ R.T, n_B @ R.T, power_scale)
+    v = DARK_V + ambient_v + V_PER_W_M2 * E + rng.normal(0.0, NOISE_V, E.shape)
+    return np.clip(np.round(v / LSB_V) * LSB_V, 0.0, SAT_V)
+
+
+def support_z(p_WB):
+    on_pad = abs(p_WB[0]) <= PAD_HALF_M[0] and abs(p_WB[1]) <= PAD_HALF_M[1]
+    return PAD_Z_M if on_pad else 0.0
+
+
+@dataclasses.dataclass
+class Flight:
+    outcome: str  # "landed" (touched down anywhere), "lost", "timeout"
+    t_end_s: float
+    p_end_W: np.ndarray
+    phases: list  # phase names in order of entry
+    trajectory: np.ndarray  # (T, 5) x, y, z, yaw, tilt after each step
+    step_phases: list  # phase after each step
+    los_jumps: tuple = ()  # s, line-of-sight jumps the law detected
+
+    @property
+    def landing_error_m(self):
+        return float(np.hypot(self.p_end_W[0], self.p_end_W[1]))
+
+
+def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=None,
+        ambient_v=0.0):
+    rig = rigs.make_rig(rig_name)
+    params = params or GuidanceParams()
+    rng = np.random.default_rng(seed)
+    p = np.array(start_W, float)
+    v = np.zeros(3)
+    yaw, tilt = float(yaw0), 0.0
+    state = guidance.initial_guidance_state(rig, params)
+    alpha = 1.0 - math.exp(-DT_S / VELOCITY_TAU_S)
+    traj, step_phases, outcome = [], [], "timeout"
+    for k in range(int(t_max_s / DT_S)):
+        t = k * DT_S
+        estimate = Estimate(altitude_m=p[2] - support_z(p), yaw_rad=wrap_angle(yaw),
+                            v_H=rz(yaw).T @ v)
+        state, cmd = guidance.guidance_step(
+            rig, params, state, readings_v(rig, p, yaw, tilt, rng, power_scale, ambient_v),
+            tilt,
+            estimate, t, DT_S)
+        if state.phase == "lost":  # the episode ends; the drone hovers where it is
+            outcome = "lost"
+            traj.append([p[0], p[1], p[2], yaw, tilt])
+            step_phases.append(state.phase)
+            break
+        v = v + alpha * (rz(yaw) @ cmd.v_H - v)
+        p = p + v * DT_S
+        yaw += cmd.yaw_rate_rad_s * DT_S
+        tilt += float(np.clip(cmd.tilt_rad - tilt, -SERVO_RATE_RAD_S * DT_S,
+                              SERVO_RATE_RAD_S * DT_S))
+        traj.append([p[0], p[1], p[2], yaw, tilt])
+        step_phases.append(state.phase)
+        if p[2] - SKID_M <= support_z(p):
+            outcome = "landed"
+            break
+    return Flight(outcome, t, p, [name for name, _ in state.history], np.array(traj),
+                  step_phases, state.los_jumps)
+
+
+def first_index(phases, name):
+    return phases.index(name) if name in phases else None
+
+
+def start_point(rng, distance_m):
+    """A start at `distance_m` ground distance in a random direction, 1.0-1.2 m high."""
+    az = rng.uniform(-math.pi, math.pi)
+    return [distance_m * math.cos(az), distance_m * math.sin(az), rng.uniform(1.0, 1.2)]
+
+
+# --- The ArPD vector and the centring law ------------------------------------------
+
+
+def test_arpd_direction_points_to_the_source_from_every_side():
+    rng = np.random.default_rng(7)
+    for name, tilt in (("arpd3", 0.0), ("arpd6", 0.0), ("aira", math.pi / 2)):
+        rig = rigs.make_rig(name)
+        for az in np.linspace(0.0, 2 * math.pi, 8, endpoint=False):
+            for r in (0.2, 0.6):
+                yaw = rng.uniform(-math.pi, math.pi)
+                p = np.array([r * math.cos(az), r * math.sin(az), 1.1])
+                direction_H = arpd_direction_H(rig, readings_v(rig, p, yaw, tilt, rng),
+                                               DARK_V)
+                direction_W = rz(yaw) @ direction_H
+                error = wrap_angle(math.atan2(direction_W[1], direction_W[0])
+                                   - (az + math.pi))
+                assert abs(error) < math.radians(5.0), (name, az, r)
+                assert direction_H[2] == 0.0
+
+
+def test_arpd_velocity_is_proportional_then_capped():
+    rig, params = rigs.make_rig("arpd6"), GuidanceParams()
+    p = np.array([m.p_BP[:2] for m in rig.mounts])
+    level = 0.3
+    # A field with grad ln E = -4 r/h^2, the drone 5 cm to -x of the light at h = 1 m:
+    # the displacement estimate is 5 cm towards +x and v = gain * 5 cm.
+    h = 1.0 - params.source_depth_m
+    g_rel = np.array([4 * 0.05 / (h + params.source_depth_m) ** 2, 0.0])
+    v = DARK_V + level * (1 + p @ g_rel)
+    velocity = guidance.arpd_velocity_H(rig, params, v, h)
+    np.testing.assert_allclose(velocity, [params.arpd_gain * 0.05, 0.0], rtol=1e-9,
+                               atol=1e-12)
+    far = DARK_V + level * (1 + p @ (50 * g_rel))
+    assert np.linalg.norm(guidance.arpd_velocity_H(rig, params, far, h)) == pytest.approx(
+        params.arpd_speed_max_m_s)
+    assert np.all(guidance.arpd_velocity_H(rig, params, np.full(6, 0.3), h) == 0.0)
+
+
+# --- The step function ------------------------------------------------------------------
+
+
+def test_guidance_step_returns_a_new_state_and_leaves_its_inputs_alone():
+    rig, params = rigs.make_rig("aira"), GuidanceParams()
+    rng = np.random.default_rng(1)
+    state = guidance.initial_guidance_state(rig, params)
+    p = np.array([2.0, 0.5, 1.1])
+    for k in range(200):  # through the yaw sweep and into face_max
+        before = copy.deepcopy(state)
+        readings = readings_v(rig, p, 0.1 * k, 0.0, rng)
+        readings_copy = readings.copy()
+        estimate = Estimate(1.1, wrap_angle(0.1 * k), np.zeros(3))
+        new, cmd = guidance.guidance_step(rig, params, state, readings, 0.0, estimate,
+                                          k * DT_S, DT_S)
+        assert new is not state
+        for field in dataclasses.fields(state):
+            a, b = getattr(state, field.name), getattr(before, field.name)
+            if isinstance(a, np.ndarray):
+                np.testing.assert_array_equal(a, b)
+            else:
+                assert a == b or (a != a and b != b), field.name  # nan == nan here
+        np.testing.assert_array_equal(readings, readings_copy)
+        assert cmd.phase in guidance.PHASES and cmd.v_H.shape == (3,)
+        state = new
+    assert "face_max" in [name for name, _ in state.history]
+    with pytest.raises(ValueError, match="3 photodiodes"):
+        guidance.guidance_step(rig, params, state, np.zeros(2), 0.0, estimate, 9.0, DT_S)
+
+
+def test_unknown_law_is_rejected():
+    rig = rigs.make_rig("arpd3")
+    rig.law = "magic"
+    with pytest.raises(ValueError, match="unknown law"):
+        guidance.initial_guidance_state(rig, GuidanceParams())
+
+
+# --- Whole flights in the harness ------------------------------------------------------
+
+
+@pytest.mark.parametrize("rig_name,distance_m", [("arpd3", 0.5), ("arpd6", 0.8)])
+def test_arpd_lands_within_10_cm(rig_name, distance_m):
+    rng = np.random.default_rng(11)
+    for seed in range(3):
+        az = 2 * math.pi * seed / 3 + 0.4
+        flight = fly(rig_name, [distance_m * math.cos(az), distance_m * math.sin(az), 1.1],
+                     rng.uniform(-math.pi, math.pi), seed, t_max_s=40.0)
+        assert flight.outcome == "landed", flight.phases
+        assert flight.landing_error_m < 0.10
+        assert flight.phases == ["arpd", "descend", "landed"]
+
+
+@pytest.mark.parametrize("distance_m", [1.0, 3.0, 6.0, 10.0])
+def test_aira_lands_within_10_cm_in_the_papers_phase_order(distance_m):
+    rng = np.random.default_rng(int(distance_m * 10))
+    start = start_point(rng, distance_m)
+    flight = fly("aira", start, rng.uniform(-math.pi, math.pi), seed=int(distance_m),
+                 t_max_s=90.0)
+    assert flight.outcome == "landed", flight.phases
+    assert flight.landing_error_m < 0.10
+    assert flight.los_jumps == ()  # the NLOS jump detector must not fire in line of sight
+    order = [first_index(flight.phases, name)
+             for name in ("yaw_sweep", "tilt_sweep", "advance", "arpd", "descend", "landed")]
+    assert None not in order and order == sorted(order), flight.phases
+    # Altitude held until the descent (the altimeter sees the 10 cm pad: +0.1 m there).
+    before_descent = flight.step_phases.index("descend")
+    assert np.all(np.abs(flight.trajectory[:before_descent, 2] - start[2]) < 0.13)
+    # The switch to the array happens near the light (switch_ratio 0.8: r ~ 0.5 h).
+    k = flight.step_phases.index("arpd")
+    assert 0.2 < np.hypot(*flight.trajectory[k, :2]) < 1.0
+
+
+def test_aira_tilt_follows_the_best_tilt_during_the_advance():
+    flight = fly("aira", [0.0, -6.0, 1.1], 0.3, seed=5)
+    steps = [k for k, name in enumerate(flight.step_phases) if name == "advance"]
+    x, y, z, _, tilt = flight.trajectory[steps].T
+    r = np.hypot(x, y)
+    best = np.arctan2(z + rigs.MOUNT_Z_B_M - SOURCE_W[2], r)
+    in_range = (r > 0.8) & (r < 3.0)
+    assert np.count_nonzero(in_range) > 50
+    assert np.max(np.abs(tilt[in_range] - best[in_range])) < math.radians(8.0)
+
+
+def test_aira_resweeps_after_overshooting_when_it_never_switches():
+    # With the switch disabled the drone flies over the light; the falling intensity must
+    # stop it and trigger a new sweep instead of flying on.
+    params = GuidanceParams(switch_ratio=1e9)
+    flight = fly("aira", [3.0, 0.0, 1.1], 2.0, seed=2, params=params, t_max_s=30.0)
+    first_advance = flight.phases.index("advance")
+    assert flight.phases[first_advance + 1] == "yaw_sweep"
+    assert flight.trajectory[:, 0].min() > -1.2  # overshoot past the light < 1.2 m
+
+
+@pytest.mark.parametrize("rig_name", ["spd", "mpd"])
+def test_single_pd_baselines_step_in_legs_and_land_roughly(rig_name):
+    flight = fly(rig_name, [1.5, 0.0, 1.1], 2.5, seed=4, t_max_s=90.0)
+    assert flight.outcome == "landed", flight.phases
+    assert flight.phases.count("yaw_sweep") >= 2  # sweep, move, repeat
+    assert "arpd" not in flight.phases
+    assert flight.landing_error_m < 0.2
+
+
+def test_aira_ignores_a_dc_offset_on_every_pd():
+    # Paper, "Outdoors": ambient IR adds a DC offset that must not matter. Taken as dark
+    # light, 50 mV makes the downward PDs look as bright as the motorized one at 3 m.
+    flight = fly("aira", [0.0, 3.0, 1.1], -1.0, seed=6, ambient_v=0.05)
+    assert flight.outcome == "landed", flight.phases
+    assert flight.landing_error_m < 0.10
+    k = flight.step_phases.index("arpd")
+    assert np.hypot(*flight.trajectory[k, :2]) < 1.0
+
+
+def test_far_beyond_range_ends_lost_in_place():
+    flight = fly("aira", [40.0, 0.0, 1.1], 1.0, seed=3)
+    assert flight.outcome == "lost"
+    # The first search and GuidanceParams.search_retries more, then lost.
+    retries = GuidanceParams().search_retries
+    assert flight.phases == ["yaw_sweep", "tilt_sweep"] * (1 + retries) + ["lost"]
+    assert np.hypot(flight.p_end_W[0] - 40.0, flight.p_end_W[1]) < 0.05
+    assert flight.p_end_W[2] == pytest.approx(1.1, abs=0.05)
+
+
+@pytest.mark.parametrize("rig_name", ["aira", "mpd", "spd", "arpd3"])
+def test_source_off_ends_lost_without_moving(rig_name):
+    # Up to 3 yaw turns per search (no contrast: an uncertain direction) and
+    # GuidanceParams.search_retries more searches before lost: about a minute.
+    for seed in range(3):
+        flight = fly(rig_name, [1.0, 0.5, 1.1], 0.5, seed, power_scale=0.0, t_max_s=90.0)
+        assert flight.outcome == "lost", flight.phases
+        assert "descend" not in flight.phases and "advance" not in flight.phases
+        assert np.hypot(flight.p_end_W[0] - 1.0, flight.p_end_W[1] - 0.5) < 0.05
+        assert flight.p_end_W[2] == pytest.approx(1.1, abs=0.05)
+    lit_room = fly("aira", [1.0, 0.5, 1.1], 0.5, 0, power_scale=0.0, ambient_v=0.02)
+    assert lit_room.outcome == "lost" and "advance" not in lit_room.phases
+
+
+def test_same_seed_same_flight():
+    a = fly("aira", [2.0, 1.0, 1.1], 0.7, seed=9)
+    b = fly("aira", [2.0, 1.0, 1.1], 0.7, seed=9)
+    c = fly("aira", [2.0, 1.0, 1.1], 0.7, seed=10)
+    np.testing.assert_array_equal(a.trajectory, b.trajectory)
+    assert a.phases == b.phases
+    assert a.trajectory.shape != c.trajectory.shape or not np.array_equal(a.trajectory,
+                                                                         c.trajectory)
+
+
+def _first_sweep_turns(flight):
+    """Turns of the first yaw sweep, from the yaw it had when face_max began."""
+    k = flight.step_phases.index("face_max")
+    return (flight.trajectory[k, 3] - flight.trajectory[0, 3]) / (2.0 * math.pi)
+
+
+def test_a_faint_light_is_swept_again_and_flown_in_short_legs():
+    # 9 m away the sweep's contrast is about the noise rms: one turn leaves a direction
+    # error of several degrees, so the law keeps turning and ends the advance early to
+    # measure again; 2 m away one turn is enough.
+    faint = fly("aira", [9.0, 0.0, 1.1], 0.0, seed=1, t_max_s=40.0)
+    bright = fly("aira", [2.0, 0.0, 1.1], 0.0, seed=1, t_max_s=40.0)
+    assert _first_sweep_turns(bright) == pytest.approx(1.0, abs=0.1)
+    assert _first_sweep_turns(faint) > 1.9
+    k0 = faint.step_phases.index("advance")
+    k1 = k0 + faint.step_phases[k0:].index("yaw_sweep")
+    leg_m = np.hypot(*(faint.trajectory[k1, :2] - faint.trajectory[k0, :2]))
+    assert leg_m < 6.0  # not flown on to the light on the first heading
+
+
+def test_state_updates_copy_and_reject_unknown_fields():
+    rig = rigs.make_rig("aira")
+    state = guidance.initial_guidance_state(rig, GuidanceParams())
+    moved = guidance._replace(state, substage=2)
+    assert moved.substage == 2 and state.substage == 0 and type(moved) is type(state)
+    assert dataclasses.replace(state, substage=2) == moved
+    with pytest.raises(TypeError, match="no field"):
+        guidance._replace(state, substge=2)

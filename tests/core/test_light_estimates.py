@@ -1,0 +1,133 @@
+"""Light estimates from photodiode readings against closed forms (no Drake)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aira_drake.guidance import rigs
+from aira_drake.frames import wrap_angle
+from aira_drake.guidance.light_estimates import (arpd_direction_H, arpd_gradient_H,
+                                        best_tilt_from_ratio, fit_tilt_sweep,
+                                        fit_yaw_sweep, sweep_background_v,
+                                        sweep_direction_error_rad,
+                                        tilt_rate_rad_s, window_slope)
+
+DARK_V = 7.5e-3  # V, OPT101 dark output (datasheet)
+NOISE_V = 0.3e-3  # V rms, OPT101 dark noise (datasheet)
+
+
+def test_fit_yaw_sweep_recovers_the_half_cosine_lobe_in_closed_form():
+    # A side-facing cosine PD turning in place reads A max(cos(az - az0), 0) + dark:
+    # first harmonic A/2 at az0, mean A/pi (Fourier series of a half-wave rectified cosine).
+    az = np.linspace(0.0, 2 * math.pi, 720, endpoint=False) - 1.0
+    A, az0 = 0.05, 2.2
+    v = DARK_V + A * np.maximum(np.cos(az - az0), 0.0)
+    fit = fit_yaw_sweep(az, v, 36)
+    assert wrap_angle(fit.angle_rad - az0) == pytest.approx(0.0, abs=1e-6)
+    assert fit.amplitude_v == pytest.approx(A / 2, rel=1e-3)
+    assert fit.offset_v == pytest.approx(DARK_V + A / math.pi, rel=1e-3)
+
+
+def test_sweep_background_is_the_level_facing_away_from_the_light():
+    az = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
+    background = DARK_V + 0.02
+    v = background + 0.05 * np.maximum(np.cos(az - 0.4), 0.0)
+    assert sweep_background_v(az, v, 36) == pytest.approx(background, abs=1e-12)
+    rng = np.random.default_rng(2)
+    noisy = v + rng.normal(0.0, NOISE_V, v.size)
+    assert sweep_background_v(az, noisy, 36) == pytest.approx(background, abs=2e-4)
+
+
+def test_fit_yaw_sweep_is_not_biased_by_uneven_sampling():
+    # Ten times denser sampling on one side of the peak moves an unweighted fit.
+    rng = np.random.default_rng(3)
+    az = np.r_[np.linspace(0.0, 2 * math.pi, 100, endpoint=False),
+               rng.uniform(0.3, 1.0, 400)]
+    az0 = 0.9
+    v = DARK_V + 0.02 * np.maximum(np.cos(az - az0), 0.0) + rng.normal(0, NOISE_V, az.size)
+    fit = fit_yaw_sweep(az, v, 36)
+    assert abs(wrap_angle(fit.angle_rad - az0)) < math.radians(3.0)
+
+
+def test_fit_tilt_sweep_finds_the_best_tilt_of_a_cosine_pd():
+    tilt = np.linspace(0.0, math.pi / 2, 50)
+    for best in (0.1, 0.6, 1.3):
+        v = DARK_V + 0.1 * np.cos(tilt - best)
+        found, peak = fit_tilt_sweep(tilt, v)
+        assert found == pytest.approx(best, abs=1e-6)
+        # Mean of cos over +/-10 deg around the maximum: sin(10 deg)/(10 deg) = 0.99493.
+        assert peak - DARK_V == pytest.approx(0.1 * 0.99493, rel=5e-3)
+    rng = np.random.default_rng(0)
+    noisy = DARK_V + 0.01 * np.cos(tilt - 0.7) + rng.normal(0, NOISE_V, tilt.size)
+    assert fit_tilt_sweep(tilt, noisy)[0] == pytest.approx(0.7, abs=math.radians(3))
+
+
+def test_window_slope_of_a_line():
+    t = np.linspace(2.0, 3.0, 26)
+    slope, mean = window_slope(t, 0.4 + 0.25 * t)
+    assert slope == pytest.approx(0.25)
+    assert mean == pytest.approx(0.4 + 0.25 * 2.5)
+
+
+def test_tilt_rate_keeps_a_pd_aimed_at_a_point_source():
+    # Straight approach at height h: best tilt atan(h/r), E ~ 1/d^2.
+    h, speed = 1.05, 0.5
+    for r in (0.5, 2.0, 8.0):
+        eps = 1e-6
+        dtilt = (math.atan2(h, r - speed * eps) - math.atan2(h, r)) / eps
+        dlnE = (-math.log(h**2 + (r - speed * eps) ** 2) + math.log(h**2 + r**2)) / eps
+        assert tilt_rate_rad_s(math.atan2(h, r), dlnE) == pytest.approx(dtilt, rel=1e-4)
+    # Integrated from the right start, the tilt follows the geometry from 10 m to 0.5 m.
+    r, tilt, dt = 10.0, math.atan2(h, 10.0), 0.01
+    while r > 0.5:
+        dlnE = 2 * r * speed / (h**2 + r**2)  # d(ln E)/dt for E = 1/(h^2 + r^2)
+        tilt += tilt_rate_rad_s(tilt, dlnE) * dt
+        r -= speed * dt
+    assert tilt == pytest.approx(math.atan2(h, r), abs=math.radians(0.5))
+
+
+def test_best_tilt_from_ratio_inverts_the_cosine_model():
+    for elevation in (0.15, 0.6, 1.2):
+        for tilt in (0.0, 0.4, 1.0):
+            ratio = math.sin(elevation) / math.cos(tilt - elevation)
+            assert best_tilt_from_ratio(ratio, tilt) == pytest.approx(elevation)
+    assert best_tilt_from_ratio(2.0, 1.0) == pytest.approx(math.pi / 2)
+
+
+def test_arpd_gradient_of_a_linear_field_is_exact():
+    g = np.array([0.3, -0.7])  # V/m
+    for name in ("arpd3", "arpd6", "aira"):
+        rig = rigs.make_rig(name)
+        p = np.array([m.p_BP[:2] for m in rig.mounts])
+        v = 0.2 + p @ g
+        np.testing.assert_allclose(arpd_gradient_H(rig, v), g, atol=1e-12)
+        n, R = len(rig.mounts), 0.04
+        np.testing.assert_allclose(arpd_direction_H(rig, v, DARK_V)[:2],
+                                   n * R**2 / 2 * g, atol=1e-12)
+    # Two PDs on the x axis see only the x component.
+    rig2 = rigs.make_rig("arpd2")
+    v2 = 0.2 + np.array([m.p_BP[:2] for m in rig2.mounts]) @ g
+    np.testing.assert_allclose(arpd_gradient_H(rig2, v2), [g[0], 0.0], atol=1e-12)
+
+
+def test_sweep_direction_error_matches_the_spread_of_noisy_fits():
+    # 100 samples of c + a cos(az - 0.3) with noise at a third of a: the fitted angle's
+    # spread over many noisy sweeps is what the closed form predicts.
+    rng = np.random.default_rng(5)
+    az = np.linspace(0.0, 2.0 * math.pi, 100, endpoint=False)
+    amplitude, noise = 1e-3, 0.33e-3
+    angles = []
+    for _ in range(2000):
+        v = 0.01 + amplitude * np.cos(az - 0.3) + rng.normal(0.0, noise, az.size)
+        angles.append(fit_yaw_sweep(az, v, 36).angle_rad)
+    spread = np.std(np.asarray(angles) - 0.3)
+    fit = fit_yaw_sweep(az, 0.01 + amplitude * np.cos(az - 0.3), 36)
+    predicted = sweep_direction_error_rad(fit, az.size, noise)
+    assert predicted == pytest.approx(noise * math.sqrt(2.0 / az.size) / amplitude)
+    assert spread == pytest.approx(predicted, rel=0.1)
+
+
+def test_sweep_direction_error_is_capped_without_contrast():
+    flat = fit_yaw_sweep(np.linspace(0, 6, 50), np.full(50, 0.01), 36)
+    assert sweep_direction_error_rad(flat, 50, 1e-4) == pytest.approx(math.pi)

@@ -1,0 +1,558 @@
+"""Diffuse multi-bounce reflections against closed forms (../shared/reference/optics.md):
+the exact polygon kernel, Howell's form factors C-11 and C-14, a point source over a
+Lambertian plane, the integrating sphere, energy in a closed room, an independent
+Barry quadrature with occlusion, and the fast irradiance volume against the reference.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from aira_drake.light.reflections import volume as rv
+from aira_drake.light.reflections import model as rf
+from aira_drake.scene import schema as sc
+from aira_drake.light.emitters import LambertianPattern, PointEmitter, TabulatedPattern
+from aira_drake.scene.geometry import SceneGeometry, _grid_quad
+from aira_drake.light.direct import direct_irradiance
+
+ISOTROPIC = TabulatedPattern([0.0, 180.0], [1.0, 1.0])  # I = P / (4 pi) everywhere
+
+
+def emitter(p, axis=(0.0, 0.0, 1.0), power_w=1.0, pattern=ISOTROPIC, name="s"):
+    return PointEmitter(name, np.asarray(p, float), np.asarray(axis, float), power_w,
+                        pattern)
+
+
+def quad_mesh(corner, u, v, n) -> tuple[np.ndarray, np.ndarray]:
+    return _grid_quad(np.asarray(corner, float), np.asarray(u, float),
+                      np.asarray(v, float), n, n)
+
+
+def mesh_geometry(parts, reflectance=0.5) -> SceneGeometry:
+    verts, faces, k = [], [], 0
+    for v, f in parts:
+        verts.append(v)
+        faces.append(f + k)
+        k += len(v)
+    mesh = trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), process=False)
+    return rf.optical_geometry_from_mesh(mesh, reflectance)
+
+
+# ----------------------------------------------------------------------------------
+# Kernels.
+# ----------------------------------------------------------------------------------
+
+
+def corner_rectangle_form_factor(a, b, c) -> float:
+    """Howell: differential element parallel to an a x b rectangle at distance c, on
+    the normal through one corner."""
+    A, B = a / c, b / c
+    return (A / math.sqrt(1 + A * A) * math.atan(B / math.sqrt(1 + A * A))
+            + B / math.sqrt(1 + B * B) * math.atan(A / math.sqrt(1 + B * B))) / (2 * math.pi)
+
+
+def test_polygon_kernel_matches_corner_rectangle_formula():
+    a, b, c = 2.0, 3.0, 1.5
+    v = np.array([[0, 0, c], [a, 0, c], [a, b, c], [0, b, c]], float)
+    tris = np.array([[v[0], v[2], v[1]], [v[0], v[3], v[2]]])  # normals face -z
+    x, n = np.zeros((2, 3)), np.tile([0.0, 0.0, 1.0], (2, 1))
+    F = rf.point_to_triangle_form_factor(x, n, tris).sum()
+    assert F == pytest.approx(corner_rectangle_form_factor(a, b, c), rel=1e-12)
+    # seen from behind (wrong winding) a patch emits nothing
+    assert rf.point_to_triangle_form_factor(x, n, tris[:, [0, 2, 1]]).sum() == 0.0
+
+
+def quadrature_form_factor(x, n, tri, m=400) -> float:
+    """Midpoint rule on a fine barycentric grid of the clamped integrand."""
+    tn = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    area = 0.5 * np.linalg.norm(tn)
+    tn /= np.linalg.norm(tn)
+    sub, _ = rf.subdivide_triangles(tri[None], m)
+    y = sub.mean(axis=1)
+    d = y - x
+    d2 = (d * d).sum(1)
+    cos_r = np.maximum(d @ n, 0.0) / np.sqrt(d2)
+    cos_e = np.maximum(-(d @ tn), 0.0) / np.sqrt(d2)
+    return float((cos_r * cos_e / (math.pi * d2)).mean() * area)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_polygon_kernel_clips_at_the_receiver_plane(seed):
+    rng = np.random.default_rng(seed)
+    tri = np.array([[-1.0, -0.5, 0.4], [1.2, -0.3, 0.9], [0.1, 1.1, 0.5]])
+    if np.cross(tri[1] - tri[0], tri[2] - tri[0]) @ (np.zeros(3) - tri[0]) < 0:
+        tri = tri[[0, 2, 1]]
+    n = np.array([0.8, 0.1, 0.3]) + 0.3 * rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    h = (tri @ n)
+    assert h.min() < 0.0 < h.max()  # the receiver's horizon cuts the triangle
+    F = rf.point_to_triangle_form_factor(np.zeros((1, 3)), n[None], tri[None])[0]
+    assert F == pytest.approx(quadrature_form_factor(np.zeros(3), n, tri), rel=3e-3)
+
+
+def test_triangle_solid_angle_of_an_octant():
+    R = np.eye(3)[None] * np.array([1.0, 2.0, 0.5])[None, :, None]
+    assert rv.triangle_solid_angle(R)[0] == pytest.approx(math.pi / 2, rel=1e-12)
+
+
+def test_multipole_expansion_is_third_order():
+    rng = np.random.default_rng(4)
+    base = rng.normal(size=(6, 3, 3)) * 0.5
+    x = np.array([[0.3, 2.0, 1.0]])
+    n = np.array([[0.0, -0.6, -0.8]])
+    B = rng.uniform(0.5, 2.0, (1, 6))
+    errors = []
+    for scale in (0.4, 0.2, 0.1):
+        patches = rf.Patches(base * scale, np.full(6, 0.5), np.arange(6))
+        tree = rv.ClusterTree.build(patches)
+        coef = rv.cluster_coefficients(tree, patches, B)[0, 0]  # the root
+        approx = (rv.far_field_basis(x - tree.center[0], n) @ coef)[0]
+        exact = 0.0
+        for i in range(6):  # unclamped kernel on 1600 pieces of each triangle
+            sub, _ = rf.subdivide_triangles(patches.vertices[i][None], 40)
+            d = x - sub.mean(axis=1)
+            d2 = (d * d).sum(1)
+            exact += float((B[0, i] * patches.area[i] / len(sub) * (d @ patches.normal[i])
+                            * -(d @ n[0]) / (math.pi * d2 * d2)).sum())
+        errors.append(abs(approx / exact - 1.0))
+    assert errors[0] < 0.01
+    assert errors[1] < errors[0] / 6 and errors[2] < errors[1] / 6  # ~8x per halving
+
+
+# ----------------------------------------------------------------------------------
+# Form factors (Howell C-11, C-14) with the transfer kernel.
+# ----------------------------------------------------------------------------------
+
+
+def howell_c11(a, b, c) -> float:
+    X, Y = a / c, b / c
+    return 2 / (math.pi * X * Y) * (
+        math.log(math.sqrt((1 + X * X) * (1 + Y * Y) / (1 + X * X + Y * Y)))
+        + X * math.sqrt(1 + Y * Y) * math.atan(X / math.sqrt(1 + Y * Y))
+        + Y * math.sqrt(1 + X * X) * math.atan(Y / math.sqrt(1 + X * X))
+        - X * math.atan(X) - Y * math.atan(Y))
+
+
+def howell_c14(w, h, l) -> float:
+    W, H = w / l, h / l
+    s = H * H + W * W
+    log_arg = ((1 + W * W) * (1 + H * H) / (1 + s)
+               * (W * W * (1 + s) / ((1 + W * W) * s)) ** (W * W)
+               * (H * H * (1 + s) / ((1 + H * H) * s)) ** (H * H))
+    return 1 / (math.pi * W) * (W * math.atan(1 / W) + H * math.atan(1 / H)
+                                - math.sqrt(s) * math.atan(1 / math.sqrt(s))
+                                + 0.25 * math.log(log_arg))
+
+
+def transfer_form_factor(parts, n_first: int) -> float:
+    """F from the first surface (its first n_first faces) to the second."""
+    geometry = mesh_geometry(parts)
+    settings = rf.ReflectionSettings(patch_size_m=100.0)  # keep the given triangles
+    patches = rf.make_patches(geometry, [], settings)
+    G = rf.transfer_matrix(geometry, patches, settings).astype(float)
+    first = patches.face < n_first
+    A = patches.area
+    return float((A[first, None] * G[np.ix_(first, ~first)]).sum() / A[first].sum())
+
+
+def test_howell_closed_forms_reproduce_the_catalogue_values():
+    assert howell_c11(1, 1, 1) == pytest.approx(0.199825, abs=1e-6)
+    assert howell_c14(1, 1, 1) == pytest.approx(0.200044, abs=1e-6)
+
+
+@pytest.mark.parametrize("case", ["C-11", "C-14"])
+def test_form_factors_converge_to_howell(case):
+    errors = []
+    for n in (4, 8, 16):  # squares split in n x n cells, two patches each
+        if case == "C-11":  # parallel unit squares one apart, facing each other
+            parts = [quad_mesh([0, 0, 0], [1, 0, 0], [0, 1, 0], n),
+                     quad_mesh([0, 0, 1], [0, 1, 0], [1, 0, 0], n)]
+            exact = 0.199825
+        else:  # perpendicular unit squares sharing the edge x = 0..1 at y = z = 0
+            parts = [quad_mesh([0, 0, 0], [1, 0, 0], [0, 1, 0], n),
+                     quad_mesh([0, 0, 0], [0, 0, 1], [1, 0, 0], n)]
+            exact = 0.200044
+        errors.append(abs(transfer_form_factor(parts, 2 * n * n) / exact - 1.0))
+    assert errors[0] < 0.02 and errors[-1] < 0.005
+    assert errors[2] < errors[1] < errors[0]  # converges as the patches shrink
+
+
+# ----------------------------------------------------------------------------------
+# Point source above a large Lambertian plane.
+# ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("order", [1.0, 4.0])
+def test_first_bounce_over_a_plane_matches_closed_form(order):
+    h, rho = 1.0, 0.5
+    geometry = mesh_geometry([quad_mesh([-6, -6, 0], [12, 0, 0], [0, 12, 0], 12)], rho)
+    src = emitter([0.2, 0.1, h], [0, 0, -1], pattern=LambertianPattern(order))
+    I0 = (order + 1) / (2 * math.pi)  # W/sr on the axis for 1 W
+    exact = 2 * rho * I0 / ((order + 5) * h * h)  # optics.md; the tail beyond 6 h < 1e-4
+    errors = []
+    for refinement in (1.0, 0.5, 0.25):
+        model = rf.ReflectionModel.build(
+            geometry, [src], rf.ReflectionSettings(bounces=1, emitter_refinement=refinement))
+        E = model.reflected_irradiance_reference(src.p_WS[None], [[0, 0, -1.0]])
+        assert E.shape == (1, 1)
+        errors.append(E[0, 0] / exact - 1.0)
+        # above the flat plane the volume has no nodes: the fast path is the reference
+        np.testing.assert_array_equal(model.reflected_irradiance(src.p_WS[None],
+                                                                 [[0, 0, -1.0]]), E)
+    assert abs(errors[1]) < 0.02  # the default refinement: first bounce within 2 %
+    assert abs(errors[2]) < abs(errors[1]) < abs(errors[0])  # converges
+
+
+# ----------------------------------------------------------------------------------
+# Integrating sphere and energy in a closed room.
+# ----------------------------------------------------------------------------------
+
+SPHERE_RHO = 0.5
+
+
+def sphere_geometry(subdivisions: int) -> SceneGeometry:
+    mesh = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
+    mesh.invert()  # normals into the sphere: free space is inside
+    return rf.optical_geometry_from_mesh(mesh, SPHERE_RHO)
+
+
+@pytest.fixture(scope="module")
+def sphere_centre_model():
+    return rf.ReflectionModel.build(sphere_geometry(3), [emitter([0.0, 0.0, 0.0])],
+                                    rf.ReflectionSettings(bounces=3, patch_size_m=10.0))
+
+
+def random_receivers(rng, count, radius):
+    p = rng.normal(size=(count, 3))
+    p *= (radius * rng.uniform(0.0, 1.0, count) ** (1 / 3) / np.linalg.norm(p, axis=1)
+          )[:, None]
+    n = rng.normal(size=(count, 3))
+    return p, n / np.linalg.norm(n, axis=1)[:, None]
+
+
+def test_integrating_sphere_every_bounce_at_any_interior_point(sphere_centre_model):
+    model = sphere_centre_model
+    p, n = random_receivers(np.random.default_rng(7), 6, 0.7)
+    expected = SPHERE_RHO ** np.arange(1, 4)[:, None] / (4 * math.pi)  # Phi = 1 W, R = 1
+    E = model.reflected_irradiance_reference(p, n)
+    np.testing.assert_allclose(E[0], expected[0, 0], rtol=0.02)
+    np.testing.assert_allclose(E.sum(0), expected.sum(), rtol=0.05)
+    np.testing.assert_allclose(E, np.broadcast_to(expected, E.shape), rtol=0.03)
+    # the fast path (irradiance volume) agrees with the closed form as well
+    np.testing.assert_allclose(model.reflected_irradiance(p, n), E, rtol=0.03)
+
+
+def test_integrating_sphere_energy_per_order(sphere_centre_model):
+    model = sphere_centre_model
+    power = model.incident_w_m2[0] @ model.patches.area  # W incident, per order
+    np.testing.assert_allclose(power, SPHERE_RHO ** np.arange(3), rtol=0.01)
+
+
+def test_integrating_sphere_off_centre_source_converges():
+    """Source off centre: orders >= 2 are still rho^k Phi / (4 pi R^2) everywhere inside
+    and order 1 on the wall; the error falls as the sphere is refined."""
+    errors = []
+    for subdivisions in (1, 2, 3):
+        geometry = sphere_geometry(subdivisions)
+        model = rf.ReflectionModel.build(geometry, [emitter([0.3, -0.2, 0.4])],
+                                         rf.ReflectionSettings(bounces=3))
+        wall_face = 5
+        p_wall = geometry.mesh.triangles_center[wall_face][None]
+        n_wall = geometry.mesh.face_normals[wall_face][None]
+        p = np.vstack([[[0.0, 0.0, 0.0], [-0.4, 0.3, 0.1]], p_wall])
+        n = np.vstack([[[0.0, 0.0, 1.0], [0.6, 0.0, -0.8]], n_wall])
+        E = model.reflected_irradiance_reference(p, n)
+        expected = SPHERE_RHO ** np.arange(1, 4) / (4 * math.pi)
+        err = np.concatenate([E[1:, :].T.ravel() / np.tile(expected[1:], 3),
+                              [E[0, 2] / expected[0]]]) - 1.0
+        errors.append(float(np.abs(err).max()))
+    assert errors[-1] < 0.03
+    assert errors[2] < errors[1] < errors[0]
+
+
+def test_closed_room_energy_per_reflection_order():
+    rho = 0.5
+    room = sc.Room(min=[-2.0, -1.5, 0.0], max=[2.0, 1.5, 2.5],
+                   reflectance=sc.RoomReflectance(floor=rho, ceiling=rho, walls=rho))
+    geometry = SceneGeometry.from_scene(sc.Scene(room=room))
+    src = emitter([0.5, 0.2, 1.0], [0.3, 0.0, 1.0], power_w=2.0,
+                  pattern=LambertianPattern(1.0))
+    model = rf.ReflectionModel.build(geometry, [src], rf.ReflectionSettings(bounces=4))
+    power = model.incident_w_m2[0] @ model.patches.area
+    np.testing.assert_allclose(power[0], 2.0, rtol=0.02)  # all the light hits a wall
+    np.testing.assert_allclose(power, 2.0 * rho ** np.arange(4), rtol=0.05)
+
+
+# ----------------------------------------------------------------------------------
+# An independent first-bounce quadrature with occlusion; the fast path.
+# ----------------------------------------------------------------------------------
+
+
+def divided_room_scene() -> sc.Scene:
+    """5 x 4 x 2.5 m room; a 0.3 m thick wall across it at x = 0.5 leaves a 1 m door
+    (y > 1); a lamp at x = -1."""
+    room = sc.Room(min=[-2.5, -2.0, 0.0], max=[2.5, 2.0, 2.5],
+                   reflectance=sc.RoomReflectance(floor=0.3, ceiling=0.8, walls=0.6))
+    wall = sc.Box(center=[0.5, -0.5, 1.25], size=[0.3, 3.0, 2.5], reflectance=0.5)
+    lamp = sc.Emitter(name="lamp", position=[-1.0, -0.5, 1.2], direction=[0, 0, 1],
+                      radiant_power_w=1.0, pattern=sc.Lambertian(order=1.0))
+    return sc.Scene(room=room, boxes=[wall], emitters=[lamp])
+
+
+@pytest.fixture(scope="module")
+def divided_room():
+    from aira_drake.light.emitters import emitters_from_scene
+
+    scene = divided_room_scene()
+    geometry = SceneGeometry.from_scene(scene, room_cell_m=0.5)
+    sources = emitters_from_scene(scene)
+    # 0.5 m patches: the light behind the wall comes through the door, and its shadow
+    # edges need patches finer than the 1.5 m default to reach 3 %.
+    model = rf.ReflectionModel.build(geometry, sources,
+                                     rf.ReflectionSettings(bounces=3, patch_size_m=0.5))
+    return geometry, sources, model
+
+
+def barry_first_bounce(geometry, sources, p, n, cell=0.05) -> float:
+    """E1 = sum over surface elements dA of rho E0 / pi cos(beta) cos(psi) / d^2 V,
+    E0 from transport.direct_irradiance, on a fine grid over every mesh triangle."""
+    tri = np.asarray(geometry.mesh.triangles)
+    edges = tri[:, [1, 2, 0]] - tri
+    m = np.ceil(np.sqrt((edges**2).sum(-1)).max(axis=1) / cell).astype(int)
+    sub, parent = rf.subdivide_triangles(tri, m)
+    y = sub.mean(axis=1)
+    area = 0.5 * np.linalg.norm(np.cross(sub[:, 1] - sub[:, 0], sub[:, 2] - sub[:, 0]),
+                                axis=1)
+    ny = geometry.mesh.face_normals[parent]
+    E0 = direct_irradiance(geometry, sources, y, ny)
+    d = p[None] - y
+    d2 = (d * d).sum(1)
+    cos_b = np.maximum((d * ny).sum(1), 0.0) / np.sqrt(d2)
+    cos_p = np.maximum(-(d @ n), 0.0) / np.sqrt(d2)
+    w = geometry.reflectance[parent] * E0 / math.pi * cos_b * cos_p / d2 * area
+    lit = np.flatnonzero(w > 0.0)
+    vis = ~geometry.occluded(np.tile(p, (len(lit), 1)), y[lit])
+    return float(w[lit][vis].sum())
+
+
+@pytest.mark.parametrize("p, n", [
+    ((-1.5, 1.0, 1.0), (0.0, 0.0, -1.0)),  # lamp side
+    ((1.5, -1.0, 1.0), (-1.0, 0.0, 0.0)),  # behind the wall, facing it
+    ((1.5, 1.2, 0.6), (-0.6, 0.3, 0.74)),  # beyond the door, tilted
+])
+def test_first_bounce_matches_independent_barry_quadrature(divided_room, p, n):
+    geometry, sources, model = divided_room
+    p, n = np.asarray(p, float), np.asarray(n, float) / np.linalg.norm(n)
+    E1 = model.reflected_irradiance_reference(p[None], n[None])[0, 0]
+    assert E1 == pytest.approx(barry_first_bounce(geometry, sources, p, n), rel=0.03)
+
+
+def test_fast_path_matches_the_reference(divided_room):
+    geometry, sources, model = divided_room
+    rng = np.random.default_rng(11)
+    p = rng.uniform([-2.3, -1.8, 0.2], [2.3, 1.8, 2.3], (40, 3))
+    p = p[np.abs(p[:, 0] - 0.5) > 0.3]  # not inside the dividing wall
+    n = rng.normal(size=(len(p), 3))
+    n[: len(p) // 3] = [0.0, 0.0, -1.0]
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    ref = model.reflected_irradiance_reference(p, n).sum(0)
+    fast = model.reflected_irradiance(p, n).sum(0)
+    rel = fast / ref - 1.0
+    # the worst points lie in the door's penumbra, where the field changes 2x between
+    # nodes 0.5 m apart (a cluster straddling the wall once leaked +55 % here)
+    rms = np.sqrt(np.mean(rel**2))
+    assert rms < 0.08 and np.abs(rel).max() < 0.35
+    # halving the node spacing reduces the error
+    fine = rv.IrradianceVolume.build(
+        geometry, model.patches, model.exitance_w_m2,
+        dataclasses.replace(model.settings, volume_spacing_m=0.25))
+    fast_fine = fine.irradiance(geometry, p, n)[0].sum(0)
+    assert np.sqrt(np.mean((fast_fine / ref - 1.0) ** 2)) < 0.7 * rms
+    # Behind the wall, facing it, the light comes through the door only; visibility per
+    # cluster (not per patch) makes this penumbra the fast path's worst case (+26 %;
+    # clusters straddling the wall gave +42 % before their visibility was checked).
+    shadow = np.array([[1.2, -1.5, 1.2]]), np.array([[-1.0, 0.0, 0.0]])
+    np.testing.assert_allclose(model.reflected_irradiance(*shadow).sum(),
+                               model.reflected_irradiance_reference(*shadow).sum(),
+                               rtol=0.35)
+
+
+def test_other_responses_and_fov_use_the_reference(divided_room):
+    geometry, sources, model = divided_room
+    p, n = np.array([[-1.5, 1.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    for kwargs in (dict(fov_deg=45.0), dict(angular_response=lambda c: c**2)):
+        np.testing.assert_array_equal(model.reflected_irradiance(p, n, **kwargs),
+                                      model.reflected_irradiance_reference(p, n, **kwargs))
+    # a cosine response passed explicitly: the sub-triangle path equals the exact kernel
+    np.testing.assert_allclose(
+        model.reflected_irradiance_reference(p, n, angular_response=lambda c: c),
+        model.reflected_irradiance_reference(p, n), rtol=1e-9)
+    narrow = model.reflected_irradiance_reference(p, n, fov_deg=30.0).sum()
+    assert 0.0 < narrow < model.reflected_irradiance_reference(p, n).sum()
+
+
+def test_fov_cut_off_over_a_uniformly_lit_plane():
+    """Uniform exitance B on a large plane: E = B sin^2(FOV) on a receiver facing it."""
+    # the receiver 1 m up sees at most 1.73 m out (60 deg): a 10 m square is infinite
+    geometry = mesh_geometry([quad_mesh([-5, -5, 0], [10, 0, 0], [0, 10, 0], 10)], 1.0)
+    settings = rf.ReflectionSettings(bounces=1, patch_size_m=1.0)
+    patches = rf.make_patches(geometry, [], settings)
+    x, nrm = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
+    for fov in (30.0, 60.0):
+        f = rf.patch_gather_factors(patches, np.arange(len(patches)),
+                                    np.tile(x, (len(patches), 1)),
+                                    np.tile(nrm, (len(patches), 1)), fov_deg=fov,
+                                    subdivision=3)
+        assert f.sum() == pytest.approx(math.sin(math.radians(fov)) ** 2, rel=0.02)
+
+
+def test_emitter_power_scale_is_linear(divided_room):
+    geometry, sources, model = divided_room
+    # (the lamp radiates upwards only, so every receiver here faces up or sideways)
+    p = np.array([[-1.5, 1.0, 1.0], [1.5, 1.2, 0.6]])
+    n = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
+    base = model.reflected_irradiance(p, n)
+    np.testing.assert_allclose(model.reflected_irradiance(p, n, emitter_power_scale=[0.4]),
+                               0.4 * base, rtol=1e-12)
+    assert not model.reflected_irradiance(p, n, emitter_power_scale=[0.0]).any()
+    assert base.shape == (3, 2) and np.all(base > 0.0)
+
+
+# ----------------------------------------------------------------------------------
+# Irradiance volume internals, cache.
+# ----------------------------------------------------------------------------------
+
+
+def test_octahedral_map_round_trip_and_axes():
+    rng = np.random.default_rng(0)
+    n = rng.normal(size=(500, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    np.testing.assert_allclose(rv.octahedral_decode(rv.octahedral_encode(n)), n,
+                               atol=1e-12)
+    samples = rv.octahedral_normals(9)
+    for axis in np.vstack([np.eye(3), -np.eye(3)]):
+        idx, w = rv.octahedral_weights(axis[None], 9)
+        np.testing.assert_allclose(samples[idx[0]].T @ w[0], axis, atol=1e-12)
+
+
+def test_scalar_and_vectorised_stencils_agree(divided_room):
+    vol = divided_room[2].volume
+    rng = np.random.default_rng(5)
+    p = rng.uniform(vol.lo - 0.3, vol.hi + 0.3, (20, 3))
+    n = rng.normal(size=(20, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    side = rf.ReflectionSettings().volume_normal_side
+    for a, b in zip(vol._weights(p, n, side), vol._weights_scalar(p, n, side)):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+
+
+def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
+    # A drone's 3 photodiodes are answered in scalar Python when they lie in clear
+    # cells; that path must give what the array path gives, and hand back (None) the
+    # receivers that need the visibility checks.
+    geometry, _, model = divided_room
+    vol = model.volume
+    side = rf.ReflectionSettings().volume_normal_side
+    rng = np.random.default_rng(11)
+    answered = 0
+    for _ in range(60):  # a drone's rig: 3 receivers within 4 cm of a random point
+        p = rng.uniform(vol.lo + 0.1, vol.hi - 0.1, 3) + rng.uniform(-0.04, 0.04, (3, 3))
+        n = rng.normal(size=(3, 3))
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        few = vol._irradiance_few(p, n, side)
+        flat, w, sidx, sw, check = vol._weights(p, n, side)
+        if few is None:
+            assert check.any() or not (w * vol.valid[flat]).sum(axis=1).all()
+            continue
+        answered += 1
+        assert not check.any()
+        full, fallback = vol.irradiance(geometry, p + 0.0, n)  # the array path below
+        w = w * vol.valid[flat]
+        w /= w.sum(axis=1)[:, None]
+        vals = vol.probes[flat[:, :, None], :, sidx[:, None, :]]
+        expected = np.einsum("nc,ns,ncsk->kn", w, sw, vals)
+        np.testing.assert_allclose(few, expected, rtol=1e-6, atol=0.0)
+        np.testing.assert_allclose(full, expected, rtol=1e-6, atol=0.0)
+        assert not fallback.any()
+    assert answered >= 10
+
+
+def test_reflected_total_is_the_sum_over_bounce_orders(divided_room):
+    _, _, model = divided_room
+    rng = np.random.default_rng(12)
+    vol = model.volume
+    for _ in range(20):
+        p = rng.uniform(vol.lo + 0.1, vol.hi - 0.1, 3) + rng.uniform(-0.04, 0.04, (3, 3))
+        n = rng.normal(size=(3, 3))
+        for scale in (None, [0.4]):
+            np.testing.assert_allclose(
+                model.reflected_total(p, n, emitter_power_scale=scale),
+                model.reflected_irradiance(p, n, emitter_power_scale=scale).sum(axis=0),
+                rtol=1e-9, atol=1e-15)
+
+
+def test_points_inside_the_wall_are_found(divided_room):
+    geometry = divided_room[0]
+    rng = np.random.default_rng(2)
+    p = rng.uniform([0.0, -2.0, 0.1], [1.0, 2.0, 2.4], (200, 3))
+    in_wall = (np.abs(p[:, 0] - 0.5) < 0.15) & (p[:, 1] < 1.0)
+    assert 10 < in_wall.sum() < 190
+    np.testing.assert_array_equal(rv._inside_solid(geometry, p), in_wall)
+    # with 0.5 m node spacing no node falls inside the 0.3 m wall here
+    assert divided_room[2].volume.valid.all()
+
+
+def test_cache_round_trip_and_invalidation(tmp_path):
+    scene = dataclasses.replace(divided_room_scene(), boxes=[])
+    from aira_drake.light.emitters import emitters_from_scene
+
+    geometry = SceneGeometry.from_scene(scene)
+    sources = emitters_from_scene(scene)
+    settings = rf.ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
+    first = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                     scene_hash="a")
+    assert not first.from_cache and len(list(tmp_path.glob("*.npz"))) == 1
+    again = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                     scene_hash="a")
+    assert again.from_cache and again.cache_key == first.cache_key
+    p, n = np.array([[0.3, 0.2, 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    np.testing.assert_array_equal(again.reflected_irradiance(p, n),
+                                  first.reflected_irradiance(p, n))
+    darker = dataclasses.replace(scene, room=dataclasses.replace(
+        scene.room, reflectance=sc.RoomReflectance(floor=0.1)))
+    changes = [
+        (SceneGeometry.from_scene(darker), sources, settings, "a"),
+        (geometry, sources, dataclasses.replace(settings, bounces=3), "a"),
+        (geometry, [dataclasses.replace(sources[0], radiant_power_w=2.0)], settings, "a"),
+        (geometry, sources, settings, "b"),
+    ]
+    for g, s, st, h in changes:
+        model = rf.ReflectionModel.build(g, s, st, cache_dir=tmp_path, scene_hash=h)
+        assert not model.from_cache and model.cache_key != first.cache_key
+    # a damaged cache file is rebuilt, not trusted
+    path = next(tmp_path.glob(f"reflections-{first.cache_key[:32]}.npz"))
+    path.write_bytes(b"not a cache")
+    rebuilt = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                       scene_hash="a")
+    assert not rebuilt.from_cache
+    np.testing.assert_array_equal(rebuilt.reflected_irradiance(p, n),
+                                  first.reflected_irradiance(p, n))
+
+
+def test_settings_are_validated():
+    with pytest.raises(ValueError):
+        rf.ReflectionSettings(bounces=-1)
+    with pytest.raises(ValueError):
+        rf.ReflectionSettings(patch_size_m=0.0)
+    with pytest.raises(ValueError):
+        rf.ReflectionSettings(volume_normal_side=8)
+
+
+def test_no_bounces_gives_an_empty_result(divided_room):
+    geometry, sources, _ = divided_room
+    model = rf.ReflectionModel.build(geometry, sources, rf.ReflectionSettings(bounces=0))
+    out = model.reflected_irradiance(np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)))
+    assert out.shape == (0, 2)

@@ -1,0 +1,53 @@
+"""Scenario files: typed YAML, key-path errors, start validation."""
+
+from pathlib import Path
+
+import pytest
+
+from aira_drake.scenario import Scenario, load_scenario, resolved_start
+from aira_drake.scene.schema import SceneError, load_scene
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_the_example_scenario_loads_and_resolves_its_scene():
+    scenario = load_scenario(REPO / "scenes" / "scenarios" / "default_landing.yaml")
+    assert scenario.rig == "aira" and scenario.start == [3.0, 0.0, 1.1]
+    assert Path(scenario.scene_file).resolve() == (REPO / "scenes" / "los_hall.yaml").resolve()
+    assert scenario.photodiode.active_area_m2 == pytest.approx(5.2e-6)  # OPT101 default
+
+
+def test_nested_parameters_can_be_overridden(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text(f"scene_file: {REPO / 'scenes' / 'los_hall.yaml'}\n"
+                 "adc: {bits: 12}\nservo: {max_rate_rad_s: 2.0}\nrig: arpd8\n")
+    scenario = load_scenario(f)
+    assert scenario.adc.bits == 12 and scenario.servo.max_rate_rad_s == 2.0
+    assert scenario.rig == "arpd8"
+
+
+@pytest.mark.parametrize("text, key, words", [
+    ("rigg: aira\n", "rigg", "unknown key"),
+    ("rig: arpd1\n", "rig", "unknown rig"),
+    ("vehicle: blimp\n", "vehicle", "blimp"),
+    ("seed: 1.5\n", "seed", "integer"),
+    ("duration_s: -3\n", "duration_s", "> 0"),
+    ("start: [1, 2]\n", "start", "[x, y, z]"),
+    ("adc: {bitz: 3}\n", "adc.bitz", "unknown key"),
+])
+def test_bad_scenarios_name_the_key(tmp_path, text, key, words):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(SceneError) as info:
+        load_scenario(f)
+    message = str(info.value)
+    assert str(f) in message and key in message and words in message
+
+
+def test_start_must_be_in_free_space():
+    scene = load_scene(REPO / "scenes" / "los_hall.yaml")
+    p, yaw = resolved_start(Scenario(start_name="three_m"), scene)
+    assert p.tolist() == [3.0, 0.0, 1.1] and yaw == 0.0
+    for bad in ([0.0, 0.0, -0.5], [20.0, 0.0, 1.0]):
+        with pytest.raises(SceneError, match="start"):
+            resolved_start(Scenario(start=bad), scene)

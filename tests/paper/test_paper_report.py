@@ -1,0 +1,87 @@
+"""The comparison report's numbers come from the rows on disk (synthetic here)."""
+
+import json
+import math
+
+import pytest
+
+from systems.run import paper_episodes as pe
+from aira_drake.evaluation.paper import metrics as pm
+from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid
+from aira_drake.evaluation.paper.report import simulated_quantities, write_report
+
+GRID_FILE = "tests/data/paper_tiny.yaml"
+
+
+def make_row(experiment, rig, x, y, outcome, time_s, error_m, scene="los_hall.yaml", z=1.0):
+    touch = outcome in pm.TOUCHDOWN_OUTCOMES
+    return {"key": f"{experiment}-{rig}-{x}-{y}-{outcome}-{time_s}", "experiment": experiment,
+            "scene": scene, "rig": rig, "start_x": x, "start_y": y, "start_z": z,
+            "start_yaw_deg": 0.0, "start_name": "", "seed": 0, "outcome": outcome,
+            "landing_error_m": error_m if touch else None,
+            "landing_time_s": time_s if touch else None, "sim_time_s": 20.0,
+            "wall_time_s": 1.0, "final_x": 0.0, "final_y": 0.0, "final_z": 0.1,
+            "final_leg_s": None, "los_jumps": 0}
+
+
+@pytest.fixture
+def results(tmp_path):
+    (tmp_path / "manifest.json").write_text(json.dumps({"grid_file": GRID_FILE}))
+    return tmp_path
+
+
+def by_key(quantities):
+    return {q.paper.key: q for q in quantities}
+
+
+def test_los_numbers_are_means_of_the_rows_within_the_operating_range(results):
+    grid = load_grid(REPO_ROOT / GRID_FILE)
+    # Range: ArPD3 lands reliably at 0.6 m, not at 2 m.
+    pe.write_rows(pe.experiment_csv(results, "range"), [
+        make_row("range", "arpd3", 0.6, 0.0, "landed", 5.0, 0.01),
+        make_row("range", "arpd3", 2.0, 0.0, "timeout", None, None)])
+    pe.write_rows(pe.experiment_csv(results, "los"), [
+        make_row("los", "arpd3", 0.5, 0.0, "landed", 6.0, 0.02),
+        make_row("los", "arpd3", 0.0, 0.4, "off_pad", 8.0, 0.20),
+        make_row("los", "arpd3", 1.5, 0.0, "landed", 30.0, 0.50)])  # outside the range
+    q = by_key(simulated_quantities(grid, results, "cmd"))
+    assert q["los_arpd3_time"].simulated == pytest.approx(7.0)
+    assert q["los_arpd3_time"].ratio == pytest.approx(7.0 / 7.1)
+    assert q["los_arpd3_time"].verdict == "agrees"
+    assert q["los_arpd3_error"].simulated == pytest.approx(0.11)
+    assert q["los_arpd3_error"].ratio == pytest.approx(0.11 / 0.092)
+    assert q["los_arpd6_time"].simulated is None
+    assert q["los_arpd6_time"].verdict == "not available"
+    # Other rows, other numbers: nothing is stored in the code.
+    pe.write_rows(pe.experiment_csv(results, "los"), [
+        make_row("los", "arpd3", 0.5, 0.0, "landed", 21.3, 0.02)])
+    q = by_key(simulated_quantities(grid, results, "cmd"))
+    assert q["los_arpd3_time"].ratio == pytest.approx(3.0)
+    assert q["los_arpd3_time"].verdict == "disagrees"
+
+
+def test_nlos_and_range_quantities(results):
+    grid = load_grid(REPO_ROOT / GRID_FILE)
+    pe.write_rows(pe.experiment_csv(results, "nlos"), [
+        make_row("nlos", "aira", 7.5, 1.0, "landed" if k < 3 else "crashed", 40.0, 0.01,
+                 scene="nlos_env4.yaml") for k in range(4)])
+    pe.write_rows(pe.experiment_csv(results, "range"), [
+        make_row("range", "aira", d, 0.0, "landed", 20.0, 0.01) for d in (1.0, 5.0)])
+    q = by_key(simulated_quantities(grid, results, "cmd"))
+    assert q["nlos_env4"].simulated == pytest.approx(7.5)  # 3 of 4, per 10 runs
+    assert q["nlos_env4"].verdict == "disagrees"  # 7.5 of 10 against the paper's 10
+    assert q["range_aira"].simulated == pytest.approx(5.0)
+    assert q["range_aira"].ratio == pytest.approx(5.0 / 11.1)
+
+
+def test_report_markdown_has_the_table_and_says_what_is_missing(results):
+    grid = load_grid(REPO_ROOT / GRID_FILE)
+    pe.write_rows(pe.experiment_csv(results, "los"), [
+        make_row("los", "arpd3", 0.5, 0.0, "landed", 7.1, 0.092)])
+    text = write_report(grid, results).read_text()
+    assert "| fig | quantity | paper | simulated | ratio | verdict | reproduced by |" in text
+    line = next(l for l in text.splitlines() if "ArPD3 mean landing time" in l)
+    assert "| 7.1 (1 touchdowns of 1 episodes) | 1 | agrees |" in line
+    assert "not available" in text
+    assert "## Sensing power" in text and "OPT101" in text
+    assert math.isfinite(float(line.split("|")[5]))

@@ -1,0 +1,92 @@
+"""NLOS regression on the paper's five environments, with diffuse reflections on.
+
+Reflections (3 bounces) are what light the openings: these episodes only work because
+the walls re-emit the bulb's light (aira_drake.light.reflections.model), as in the paper.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.scenario import Scenario
+from aira_drake.scene.schema import load_scene
+from systems.run.episode_runner import run_episode, simulate_episode
+
+REPO = Path(__file__).resolve().parents[2]
+SEEDS = range(10)  # the paper deployed AIRA ten times per environment
+
+
+def scenario(env, start, seed, scene=None):
+    return Scenario(scene_file=str(scene or REPO / "scenes" / f"nlos_env{env}.yaml"),
+                    rig="aira", start_name=start, seed=seed, reflection_bounces=3,
+                    duration_s=150.0)
+
+
+def successes(results, tolerance_m=0.15):
+    return sum(r.outcome == "landed" and r.landing_error_m < tolerance_m for r in results)
+
+
+def test_env2_entering_a_partially_open_space_lands_in_9_of_10():
+    results = [run_episode(scenario(2, "north", s)) for s in SEEDS]
+    assert successes(results) >= 9, [r.summary_line() for r in results]
+
+
+def near_line_of_sight(geometry, p_W, p_bulb_W, radius_m=0.3):
+    """Whether the bulb is in direct sight from some point within radius_m of p_W."""
+    offsets = np.array([[dx, dy, 0.0] for dx in np.linspace(-radius_m, radius_m, 7)
+                        for dy in np.linspace(-radius_m, radius_m, 7)])
+    points = p_W + offsets
+    return bool(np.any(~geometry.occluded(points, np.broadcast_to(p_bulb_W, points.shape))))
+
+
+def test_env4_through_a_door_lands_in_9_of_10_and_the_jump_fires_at_the_door():
+    scene = load_scene(REPO / "scenes" / "nlos_env4.yaml")
+    geometry = SceneGeometry.from_scene(scene)
+    p_bulb = np.asarray(scene.emitters[0].position)
+    results, jump_points = [], []
+    for seed in SEEDS:
+        result, logs = simulate_episode(scenario(4, "south", seed))
+        results.append(result)
+        t, x = logs["log_drone_state"]
+        for t_jump in result.los_jumps_s:
+            jump_points.append(np.array([np.interp(t_jump, t, x[i]) for i in (4, 5, 6)]))
+    # On the ideal velocity estimate (the default). With 0.004 m/s/sqrt(s) of drift
+    # (scenes/scenarios/realistic.yaml) it measured 7 of 10: three clip the door frame.
+    assert successes(results) >= 9, [r.summary_line() for r in results]
+    # A jump means the drone has just come into sight of the bulb through the door: at
+    # the detection time it is at the edge of the door's line-of-sight wedge in room B.
+    assert jump_points, "the line-of-sight jump never fired in env4"
+    for p in jump_points:
+        assert p[0] > 5.05, p  # still in room B, beyond the wall
+        assert near_line_of_sight(geometry, p, p_bulb), p
+    # ... and from the start it was not.
+    assert not near_line_of_sight(geometry, np.array(scene.starts["south"]), p_bulb)
+
+
+def test_env5_turning_a_corner_lands_in_9_of_10():
+    results = [run_episode(scenario(5, "far", s)) for s in SEEDS]
+    assert successes(results) >= 9, [r.summary_line() for r in results]
+
+
+def test_env1_near_starts_succeed():
+    for start in ("p1", "p2"):
+        result = run_episode(scenario(1, start, seed=1))
+        assert result.outcome == "landed" and result.landing_error_m < 0.15, \
+            result.summary_line()
+
+
+def test_env3_complete_nlos_ends_lost_or_timeout_without_a_crash():
+    for start in ("north", "east"):
+        result = run_episode(scenario(3, start, seed=1))
+        assert result.outcome in ("lost", "timeout"), result.summary_line()
+
+
+@pytest.mark.parametrize("start, yaw_deg", [([3.0, 0.0, 1.1], 120.0), ([0.0, -6.0, 1.1], 30.0)])
+def test_the_jump_detector_never_fires_in_los_hall_with_reflections(start, yaw_deg):
+    result = run_episode(Scenario(scene_file=str(REPO / "scenes" / "los_hall.yaml"),
+                                  rig="aira", start=start, start_yaw_deg=yaw_deg, seed=1,
+                                  reflection_bounces=3))
+    assert result.outcome == "landed" and result.landing_error_m < 0.10
+    assert result.los_jumps_s == []

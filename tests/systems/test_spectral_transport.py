@@ -1,0 +1,65 @@
+"""LightTransport with spectral weights and daylight (one system: FixValue, Eval)."""
+
+import math
+
+import numpy as np
+
+from aira_drake.light import emitters
+from aira_drake.sensing import photodiode
+from aira_drake.guidance import rigs
+from aira_drake.light import spectra
+from aira_drake.light.daylight import Daylight
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.scene.schema import Ambient, Blackbody, Emitter, Lambertian, Scene
+from aira_drake.light.direct import direct_irradiance
+from systems.light.light_transport import LightTransport
+
+
+class _RecordingReflections:
+    """Stands in for a ReflectionModel: per unit emitter power, K = 1 bounce."""
+
+    def __init__(self, per_emitter_w_m2):
+        self.per_emitter = np.asarray(per_emitter_w_m2, float)
+        self.scales = []
+
+    def reflected_irradiance(self, points_W, normals_W, *, fov_deg, angular_response,
+                             emitter_power_scale):
+        self.scales.append(np.array(emitter_power_scale))
+        n = len(np.asarray(points_W).reshape(-1, 3))
+        return np.full((1, n), float(self.per_emitter @ emitter_power_scale))
+
+    def reflected_total(self, points_W, normals_W, **kwargs):
+        return self.reflected_irradiance(points_W, normals_W, **kwargs).sum(axis=0)
+
+
+def test_each_emitter_and_its_reflections_count_with_its_weight_and_daylight_adds():
+    scene = Scene(emitters=[
+        Emitter(name="bulb", position=[0, 0, 0.05], radiant_power_w=1.09),
+        Emitter(name="lamp", position=[0.8, 0, 0.5], radiant_power_w=80.0,
+                pattern=Lambertian(order=0.0), spectrum=Blackbody(temperature_k=2800.0))],
+        ambient=Ambient(sky_irradiance_w_m2=20.0, ground_albedo=0.2))
+    geometry = SceneGeometry.from_scene(scene)
+    sources = emitters.emitters_from_scene(scene)
+    filters = spectra.default_filter_stack()
+    weights = spectra.emitter_weights(scene.emitters, filters)
+    daylight = Daylight(scene.ambient, filters)
+    reflections = _RecordingReflections([0.01, 0.02])
+    rig = rigs.make_rig("arpd3")
+    system = LightTransport(geometry, sources, rig, photodiode.Opt101Params(), reflections,
+                            spectral_weights=weights, daylight=daylight)
+    context = system.CreateDefaultContext()
+    state = np.r_[1.0, 0.0, 0.0, 0.0, 0.2, 0.0, 1.1, np.zeros(6)]
+    system.get_drone_state_input_port().FixValue(context, state)
+    system.get_tilt_input_port().FixValue(context, [0.0])
+    system.get_radiant_power_input_port().FixValue(context, [1.09, 40.0])  # lamp dimmed
+    E = system.get_irradiance_output_port().Eval(context)
+
+    p_W, n_W = system.photodiode_frames_W(state, 0.0)
+    scale = np.array([1.0, 0.5]) * weights
+    expected = sum(scale[j] * direct_irradiance(geometry, [sources[j]], p_W, n_W)
+                   for j in range(2))
+    expected = expected + 0.01 * scale[0] + 0.02 * scale[1]
+    expected = expected + 20.0 * 0.2 * daylight.spectral_weight  # downward: the ground
+    np.testing.assert_allclose(E, expected, rtol=1e-12)
+    np.testing.assert_allclose(reflections.scales[-1], scale, rtol=1e-15)
+    assert math.isclose(weights[0], spectra.ir_bulb_default_stack_weight(), rel_tol=1e-15)
