@@ -32,7 +32,8 @@ import numpy as np
 from aira_drake.paths import REPO_ROOT
 from aira_drake.light import emitters
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings
+from aira_drake.light.reflections.model import ReflectionModel
+from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scenario import Scenario
 from aira_drake.scene.schema import load_scene, point_inside_box
 from systems.run.episode_runner import run_episode

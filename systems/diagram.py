@@ -17,7 +17,8 @@ from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.light.daylight import Daylight
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings, default_cache_dir
+from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
+from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_faults, validate_scenario)
 from aira_drake.scene.schema import RoomReflectance, scene_content_hash

@@ -43,10 +43,11 @@ def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
     direct = float(direct_irradiance(geometry, sources, p, n, fov_deg=fov_deg)[0])
     reflected: list[float] = []
     if bounces > 0:
-        from aira_drake.light.reflections import model as reflections
+        from aira_drake.light.reflections.model import ReflectionModel
+        from aira_drake.light.reflections.settings import ReflectionSettings
 
-        model = reflections.ReflectionModel.build(
-            geometry, sources, reflections.ReflectionSettings(bounces=bounces),
+        model = ReflectionModel.build(
+            geometry, sources, ReflectionSettings(bounces=bounces),
             cache_dir=cache_dir, scene_hash=scene_hash)
         reflected = [float(e) for e in
                      model.reflected_irradiance_reference(p, n, fov_deg=fov_deg)[:, 0]]

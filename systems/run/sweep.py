@@ -306,8 +306,8 @@ def _prepared(scenario: Scenario, light_source: str):
     if key not in cache:
         from aira_drake.light import emitters
         from aira_drake.scene.geometry import SceneGeometry
-        from aira_drake.light.reflections.model import (ReflectionModel, ReflectionSettings,
-                                            default_cache_dir)
+        from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
+        from aira_drake.light.reflections.settings import ReflectionSettings
         from aira_drake.scene.schema import scene_content_hash
 
         scene = scene_with_light_source(load_scene(scenario.scene_file), light_source)

@@ -11,9 +11,21 @@ import numpy as np
 import pytest
 import trimesh
 
-from aira_drake.light.reflections import volume as rv
-from aira_drake.light.reflections import model as rf
 from aira_drake.scene import schema as sc
+from aira_drake.light.reflections.clusters import (ClusterTree, cluster_coefficients,
+                                                   far_field_basis)
+from aira_drake.light.reflections.kernels import (patch_gather_factors,
+                                                  point_to_triangle_form_factor,
+                                                  triangle_solid_angle)
+from aira_drake.light.reflections.model import ReflectionModel
+from aira_drake.light.reflections.octahedral import (octahedral_decode, octahedral_encode,
+                                                     octahedral_normals, octahedral_weights)
+from aira_drake.light.reflections.patches import (Patches, make_patches,
+                                                  optical_geometry_from_mesh,
+                                                  subdivide_triangles)
+from aira_drake.light.reflections.radiosity import transfer_matrix
+from aira_drake.light.reflections.settings import ReflectionSettings
+from aira_drake.light.reflections.volume import IrradianceVolume, _inside_solid
 from aira_drake.light.emitters import LambertianPattern, PointEmitter, TabulatedPattern
 from aira_drake.scene.geometry import SceneGeometry, _grid_quad
 from aira_drake.light.direct import direct_irradiance
@@ -38,7 +50,7 @@ def mesh_geometry(parts, reflectance=0.5) -> SceneGeometry:
         faces.append(f + k)
         k += len(v)
     mesh = trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), process=False)
-    return rf.optical_geometry_from_mesh(mesh, reflectance)
+    return optical_geometry_from_mesh(mesh, reflectance)
 
 
 # ----------------------------------------------------------------------------------
@@ -59,10 +71,10 @@ def test_polygon_kernel_matches_corner_rectangle_formula():
     v = np.array([[0, 0, c], [a, 0, c], [a, b, c], [0, b, c]], float)
     tris = np.array([[v[0], v[2], v[1]], [v[0], v[3], v[2]]])  # normals face -z
     x, n = np.zeros((2, 3)), np.tile([0.0, 0.0, 1.0], (2, 1))
-    F = rf.point_to_triangle_form_factor(x, n, tris).sum()
+    F = point_to_triangle_form_factor(x, n, tris).sum()
     assert F == pytest.approx(corner_rectangle_form_factor(a, b, c), rel=1e-12)
     # seen from behind (wrong winding) a patch emits nothing
-    assert rf.point_to_triangle_form_factor(x, n, tris[:, [0, 2, 1]]).sum() == 0.0
+    assert point_to_triangle_form_factor(x, n, tris[:, [0, 2, 1]]).sum() == 0.0
 
 
 def quadrature_form_factor(x, n, tri, m=400) -> float:
@@ -70,7 +82,7 @@ def quadrature_form_factor(x, n, tri, m=400) -> float:
     tn = np.cross(tri[1] - tri[0], tri[2] - tri[0])
     area = 0.5 * np.linalg.norm(tn)
     tn /= np.linalg.norm(tn)
-    sub, _ = rf.subdivide_triangles(tri[None], m)
+    sub, _ = subdivide_triangles(tri[None], m)
     y = sub.mean(axis=1)
     d = y - x
     d2 = (d * d).sum(1)
@@ -89,13 +101,13 @@ def test_polygon_kernel_clips_at_the_receiver_plane(seed):
     n /= np.linalg.norm(n)
     h = (tri @ n)
     assert h.min() < 0.0 < h.max()  # the receiver's horizon cuts the triangle
-    F = rf.point_to_triangle_form_factor(np.zeros((1, 3)), n[None], tri[None])[0]
+    F = point_to_triangle_form_factor(np.zeros((1, 3)), n[None], tri[None])[0]
     assert F == pytest.approx(quadrature_form_factor(np.zeros(3), n, tri), rel=3e-3)
 
 
 def test_triangle_solid_angle_of_an_octant():
     R = np.eye(3)[None] * np.array([1.0, 2.0, 0.5])[None, :, None]
-    assert rv.triangle_solid_angle(R)[0] == pytest.approx(math.pi / 2, rel=1e-12)
+    assert triangle_solid_angle(R)[0] == pytest.approx(math.pi / 2, rel=1e-12)
 
 
 def test_multipole_expansion_is_third_order():
@@ -106,13 +118,13 @@ def test_multipole_expansion_is_third_order():
     B = rng.uniform(0.5, 2.0, (1, 6))
     errors = []
     for scale in (0.4, 0.2, 0.1):
-        patches = rf.Patches(base * scale, np.full(6, 0.5), np.arange(6))
-        tree = rv.ClusterTree.build(patches)
-        coef = rv.cluster_coefficients(tree, patches, B)[0, 0]  # the root
-        approx = (rv.far_field_basis(x - tree.center[0], n) @ coef)[0]
+        patches = Patches(base * scale, np.full(6, 0.5), np.arange(6))
+        tree = ClusterTree.build(patches)
+        coef = cluster_coefficients(tree, patches, B)[0, 0]  # the root
+        approx = (far_field_basis(x - tree.center[0], n) @ coef)[0]
         exact = 0.0
         for i in range(6):  # unclamped kernel on 1600 pieces of each triangle
-            sub, _ = rf.subdivide_triangles(patches.vertices[i][None], 40)
+            sub, _ = subdivide_triangles(patches.vertices[i][None], 40)
             d = x - sub.mean(axis=1)
             d2 = (d * d).sum(1)
             exact += float((B[0, i] * patches.area[i] / len(sub) * (d @ patches.normal[i])
@@ -150,9 +162,9 @@ def howell_c14(w, h, l) -> float:
 def transfer_form_factor(parts, n_first: int) -> float:
     """F from the first surface (its first n_first faces) to the second."""
     geometry = mesh_geometry(parts)
-    settings = rf.ReflectionSettings(patch_size_m=100.0)  # keep the given triangles
-    patches = rf.make_patches(geometry, [], settings)
-    G = rf.transfer_matrix(geometry, patches, settings).astype(float)
+    settings = ReflectionSettings(patch_size_m=100.0)  # keep the given triangles
+    patches = make_patches(geometry, [], settings)
+    G = transfer_matrix(geometry, patches, settings).astype(float)
     first = patches.face < n_first
     A = patches.area
     return float((A[first, None] * G[np.ix_(first, ~first)]).sum() / A[first].sum())
@@ -194,8 +206,8 @@ def test_first_bounce_over_a_plane_matches_closed_form(order):
     exact = 2 * rho * I0 / ((order + 5) * h * h)  # optics.md; the tail beyond 6 h < 1e-4
     errors = []
     for refinement in (1.0, 0.5, 0.25):
-        model = rf.ReflectionModel.build(
-            geometry, [src], rf.ReflectionSettings(bounces=1, emitter_refinement=refinement))
+        model = ReflectionModel.build(
+            geometry, [src], ReflectionSettings(bounces=1, emitter_refinement=refinement))
         E = model.reflected_irradiance_reference(src.p_WS[None], [[0, 0, -1.0]])
         assert E.shape == (1, 1)
         errors.append(E[0, 0] / exact - 1.0)
@@ -216,13 +228,13 @@ SPHERE_RHO = 0.5
 def sphere_geometry(subdivisions: int) -> SceneGeometry:
     mesh = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
     mesh.invert()  # normals into the sphere: free space is inside
-    return rf.optical_geometry_from_mesh(mesh, SPHERE_RHO)
+    return optical_geometry_from_mesh(mesh, SPHERE_RHO)
 
 
 @pytest.fixture(scope="module")
 def sphere_centre_model():
-    return rf.ReflectionModel.build(sphere_geometry(3), [emitter([0.0, 0.0, 0.0])],
-                                    rf.ReflectionSettings(bounces=3, patch_size_m=10.0))
+    return ReflectionModel.build(sphere_geometry(3), [emitter([0.0, 0.0, 0.0])],
+                                 ReflectionSettings(bounces=3, patch_size_m=10.0))
 
 
 def random_receivers(rng, count, radius):
@@ -257,8 +269,8 @@ def test_integrating_sphere_off_centre_source_converges():
     errors = []
     for subdivisions in (1, 2, 3):
         geometry = sphere_geometry(subdivisions)
-        model = rf.ReflectionModel.build(geometry, [emitter([0.3, -0.2, 0.4])],
-                                         rf.ReflectionSettings(bounces=3))
+        model = ReflectionModel.build(geometry, [emitter([0.3, -0.2, 0.4])],
+                                      ReflectionSettings(bounces=3))
         wall_face = 5
         p_wall = geometry.mesh.triangles_center[wall_face][None]
         n_wall = geometry.mesh.face_normals[wall_face][None]
@@ -280,7 +292,7 @@ def test_closed_room_energy_per_reflection_order():
     geometry = SceneGeometry.from_scene(sc.Scene(room=room))
     src = emitter([0.5, 0.2, 1.0], [0.3, 0.0, 1.0], power_w=2.0,
                   pattern=LambertianPattern(1.0))
-    model = rf.ReflectionModel.build(geometry, [src], rf.ReflectionSettings(bounces=4))
+    model = ReflectionModel.build(geometry, [src], ReflectionSettings(bounces=4))
     power = model.incident_w_m2[0] @ model.patches.area
     np.testing.assert_allclose(power[0], 2.0, rtol=0.02)  # all the light hits a wall
     np.testing.assert_allclose(power, 2.0 * rho ** np.arange(4), rtol=0.05)
@@ -311,8 +323,8 @@ def divided_room():
     sources = emitters_from_scene(scene)
     # 0.5 m patches: the light behind the wall comes through the door, and its shadow
     # edges need patches finer than the 1.5 m default to reach 3 %.
-    model = rf.ReflectionModel.build(geometry, sources,
-                                     rf.ReflectionSettings(bounces=3, patch_size_m=0.5))
+    model = ReflectionModel.build(geometry, sources,
+                                  ReflectionSettings(bounces=3, patch_size_m=0.5))
     return geometry, sources, model
 
 
@@ -322,7 +334,7 @@ def barry_first_bounce(geometry, sources, p, n, cell=0.05) -> float:
     tri = np.asarray(geometry.mesh.triangles)
     edges = tri[:, [1, 2, 0]] - tri
     m = np.ceil(np.sqrt((edges**2).sum(-1)).max(axis=1) / cell).astype(int)
-    sub, parent = rf.subdivide_triangles(tri, m)
+    sub, parent = subdivide_triangles(tri, m)
     y = sub.mean(axis=1)
     area = 0.5 * np.linalg.norm(np.cross(sub[:, 1] - sub[:, 0], sub[:, 2] - sub[:, 0]),
                                 axis=1)
@@ -366,7 +378,7 @@ def test_fast_path_matches_the_reference(divided_room):
     rms = np.sqrt(np.mean(rel**2))
     assert rms < 0.08 and np.abs(rel).max() < 0.35
     # halving the node spacing reduces the error
-    fine = rv.IrradianceVolume.build(
+    fine = IrradianceVolume.build(
         geometry, model.patches, model.exitance_w_m2,
         dataclasses.replace(model.settings, volume_spacing_m=0.25))
     fast_fine = fine.irradiance(geometry, p, n)[0].sum(0)
@@ -398,14 +410,14 @@ def test_fov_cut_off_over_a_uniformly_lit_plane():
     """Uniform exitance B on a large plane: E = B sin^2(FOV) on a receiver facing it."""
     # the receiver 1 m up sees at most 1.73 m out (60 deg): a 10 m square is infinite
     geometry = mesh_geometry([quad_mesh([-5, -5, 0], [10, 0, 0], [0, 10, 0], 10)], 1.0)
-    settings = rf.ReflectionSettings(bounces=1, patch_size_m=1.0)
-    patches = rf.make_patches(geometry, [], settings)
+    settings = ReflectionSettings(bounces=1, patch_size_m=1.0)
+    patches = make_patches(geometry, [], settings)
     x, nrm = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
     for fov in (30.0, 60.0):
-        f = rf.patch_gather_factors(patches, np.arange(len(patches)),
-                                    np.tile(x, (len(patches), 1)),
-                                    np.tile(nrm, (len(patches), 1)), fov_deg=fov,
-                                    subdivision=3)
+        f = patch_gather_factors(patches, np.arange(len(patches)),
+                                 np.tile(x, (len(patches), 1)),
+                                 np.tile(nrm, (len(patches), 1)), fov_deg=fov,
+                                 subdivision=3)
         assert f.sum() == pytest.approx(math.sin(math.radians(fov)) ** 2, rel=0.02)
 
 
@@ -430,11 +442,11 @@ def test_octahedral_map_round_trip_and_axes():
     rng = np.random.default_rng(0)
     n = rng.normal(size=(500, 3))
     n /= np.linalg.norm(n, axis=1)[:, None]
-    np.testing.assert_allclose(rv.octahedral_decode(rv.octahedral_encode(n)), n,
+    np.testing.assert_allclose(octahedral_decode(octahedral_encode(n)), n,
                                atol=1e-12)
-    samples = rv.octahedral_normals(9)
+    samples = octahedral_normals(9)
     for axis in np.vstack([np.eye(3), -np.eye(3)]):
-        idx, w = rv.octahedral_weights(axis[None], 9)
+        idx, w = octahedral_weights(axis[None], 9)
         np.testing.assert_allclose(samples[idx[0]].T @ w[0], axis, atol=1e-12)
 
 
@@ -444,7 +456,7 @@ def test_scalar_and_vectorised_stencils_agree(divided_room):
     p = rng.uniform(vol.lo - 0.3, vol.hi + 0.3, (20, 3))
     n = rng.normal(size=(20, 3))
     n /= np.linalg.norm(n, axis=1)[:, None]
-    side = rf.ReflectionSettings().volume_normal_side
+    side = ReflectionSettings().volume_normal_side
     for a, b in zip(vol._weights(p, n, side), vol._weights_scalar(p, n, side)):
         np.testing.assert_allclose(a, b, atol=1e-12)
 
@@ -455,7 +467,7 @@ def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
     # receivers that need the visibility checks.
     geometry, _, model = divided_room
     vol = model.volume
-    side = rf.ReflectionSettings().volume_normal_side
+    side = ReflectionSettings().volume_normal_side
     rng = np.random.default_rng(11)
     answered = 0
     for _ in range(60):  # a drone's rig: 3 receivers within 4 cm of a random point
@@ -500,7 +512,7 @@ def test_points_inside_the_wall_are_found(divided_room):
     p = rng.uniform([0.0, -2.0, 0.1], [1.0, 2.0, 2.4], (200, 3))
     in_wall = (np.abs(p[:, 0] - 0.5) < 0.15) & (p[:, 1] < 1.0)
     assert 10 < in_wall.sum() < 190
-    np.testing.assert_array_equal(rv._inside_solid(geometry, p), in_wall)
+    np.testing.assert_array_equal(_inside_solid(geometry, p), in_wall)
     # with 0.5 m node spacing no node falls inside the 0.3 m wall here
     assert divided_room[2].volume.valid.all()
 
@@ -511,12 +523,12 @@ def test_cache_round_trip_and_invalidation(tmp_path):
 
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters_from_scene(scene)
-    settings = rf.ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
-    first = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                     scene_hash="a")
+    settings = ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
+    first = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                  scene_hash="a")
     assert not first.from_cache and len(list(tmp_path.glob("*.npz"))) == 1
-    again = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                     scene_hash="a")
+    again = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                  scene_hash="a")
     assert again.from_cache and again.cache_key == first.cache_key
     p, n = np.array([[0.3, 0.2, 1.0]]), np.array([[0.0, 0.0, -1.0]])
     np.testing.assert_array_equal(again.reflected_irradiance(p, n),
@@ -530,13 +542,13 @@ def test_cache_round_trip_and_invalidation(tmp_path):
         (geometry, sources, settings, "b"),
     ]
     for g, s, st, h in changes:
-        model = rf.ReflectionModel.build(g, s, st, cache_dir=tmp_path, scene_hash=h)
+        model = ReflectionModel.build(g, s, st, cache_dir=tmp_path, scene_hash=h)
         assert not model.from_cache and model.cache_key != first.cache_key
     # a damaged cache file is rebuilt, not trusted
     path = next(tmp_path.glob(f"reflections-{first.cache_key[:32]}.npz"))
     path.write_bytes(b"not a cache")
-    rebuilt = rf.ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                       scene_hash="a")
+    rebuilt = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                    scene_hash="a")
     assert not rebuilt.from_cache
     np.testing.assert_array_equal(rebuilt.reflected_irradiance(p, n),
                                   first.reflected_irradiance(p, n))
@@ -544,15 +556,15 @@ def test_cache_round_trip_and_invalidation(tmp_path):
 
 def test_settings_are_validated():
     with pytest.raises(ValueError):
-        rf.ReflectionSettings(bounces=-1)
+        ReflectionSettings(bounces=-1)
     with pytest.raises(ValueError):
-        rf.ReflectionSettings(patch_size_m=0.0)
+        ReflectionSettings(patch_size_m=0.0)
     with pytest.raises(ValueError):
-        rf.ReflectionSettings(volume_normal_side=8)
+        ReflectionSettings(volume_normal_side=8)
 
 
 def test_no_bounces_gives_an_empty_result(divided_room):
     geometry, sources, _ = divided_room
-    model = rf.ReflectionModel.build(geometry, sources, rf.ReflectionSettings(bounces=0))
+    model = ReflectionModel.build(geometry, sources, ReflectionSettings(bounces=0))
     out = model.reflected_irradiance(np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)))
     assert out.shape == (0, 2)
