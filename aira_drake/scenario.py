@@ -18,8 +18,9 @@ from aira_drake.guidance.photodiode_law import GuidanceParams
 from aira_drake.sensing.pd_mismatch import CalibrationParams, PdMismatchParams
 from aira_drake.sensing.photodiode import AdcParams, Opt101Params
 from aira_drake.sensing.reading_filter import ReadingFilterParams, validate_reading_filter
-from aira_drake.scene.schema import (SceneError, load_scene, load_typed_yaml, point_inside_box,
-                              start_pose)
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.placement import point_inside_box, start_pose
+from aira_drake.typed_yaml import SceneError, load_typed_yaml
 from aira_drake.sensing.servo import ServoParams
 
 

@@ -35,7 +35,8 @@ from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.light.reflections.model import ReflectionModel
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import load_scene, point_inside_box
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.placement import point_inside_box
 from systems.run.episode_runner import run_episode
 
 DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"

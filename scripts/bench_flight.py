@@ -16,7 +16,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 from aira_drake.vehicle.airframe import vehicle_params
 from systems.plant.flight_controller import DEFAULT_CONTROLLER_RATE_HZ, MakeFlightDiagram
 from systems.plant.quadrotor import DEFAULT_PLANT_TIME_STEP_S

@@ -15,7 +15,7 @@ import sys
 
 from aira_drake.paths import REPO_ROOT
 from aira_drake.sensing import camera as camera_lib
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 
 def main(argv=None) -> int:

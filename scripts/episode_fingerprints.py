@@ -22,7 +22,7 @@ import numpy as np
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.light.light_field import point_irradiance
 from aira_drake.light.reflections.model import default_cache_dir
-from aira_drake.scene.schema import load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene, scene_content_hash
 from systems.run.episode_runner import simulate_episode
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

@@ -17,7 +17,8 @@ import sys
 
 from aira_drake.light.light_field import point_irradiance
 from aira_drake.light.reflections.model import default_cache_dir
-from aira_drake.scene.schema import SceneError, load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.typed_yaml import SceneError
 
 
 def main(argv=None) -> int:

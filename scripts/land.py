@@ -4,7 +4,7 @@ import argparse
 import sys
 
 
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 
 def parse_args(argv=None):

@@ -13,7 +13,7 @@ import sys
 
 
 from aira_drake.light.light_field import NORMAL_MODES, run_light_field
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 
 def main(argv=None) -> int:

@@ -16,7 +16,7 @@ import time
 
 from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid, named_grid
 from systems.run.paper import STAGES, run_paper
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 
 def main(argv=None) -> int:

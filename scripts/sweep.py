@@ -8,7 +8,7 @@ import argparse
 import sys
 
 
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 from aira_drake.evaluation.results import ResultsFileError
 
 

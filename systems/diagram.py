@@ -21,7 +21,8 @@ from aira_drake.light.reflections.model import ReflectionModel, default_cache_di
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_faults, validate_scenario)
-from aira_drake.scene.schema import RoomReflectance, scene_content_hash
+from aira_drake.scene.loading import scene_content_hash
+from aira_drake.scene.schema import RoomReflectance
 from systems.light.altimeter import AltimeterStrayLight
 from systems.light.bulb import Bulb
 from systems.guidance.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate

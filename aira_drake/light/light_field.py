@@ -16,6 +16,8 @@ import numpy as np
 
 from aira_drake.light import emitters as emitters_mod
 from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.placement import rotation_rpy_deg
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.light.direct import direct_irradiance
 
@@ -187,7 +189,7 @@ def _draw_map(ax, fmap: LightFieldMap, station, fig):
     if station is not None:
         half = 0.5 * np.asarray(station.pad_size, float)
         corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * half
-        R = scene_mod.rotation_rpy_deg([0.0, 0.0, station.yaw_deg])[:2, :2]
+        R = rotation_rpy_deg([0.0, 0.0, station.yaw_deg])[:2, :2]
         xy = corners @ R.T + np.asarray(station.position[:2], float)
         ax.plot(xy[:, 0], xy[:, 1], color="cyan", lw=0.8, label="glass pad")
     ax.axhline(fmap.center_xy[1], color="w", lw=0.5, ls=":")
@@ -246,7 +248,7 @@ def run_light_field(scene_path, *, height_m: float, normal: str = "down",
                     extent_m: float = 1.0, out=None, compare_sources: bool = False,
                     resolution: int = 101) -> str:
     """What scripts/light_field.py does; returns its one-line summary."""
-    scene = scene_mod.load_scene(scene_path)
+    scene = load_scene(scene_path)
     kwargs = dict(height_m=height_m, normal=normal, extent_m=extent_m,
                   resolution=resolution)
     if compare_sources:

@@ -26,6 +26,7 @@ import trimesh
 from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.placement import load_mesh_obstacle, rotation_rpy_deg
 
 # m. Hits closer than this to either end of a segment do not count as occlusion, and a
 # ray starts this far along its direction. Embree works in float32 on coordinates that
@@ -90,7 +91,7 @@ def _box_faces(center, size, R_WB, cell_m: float, inward: bool):
 
 
 def _rotation_z_deg(yaw_deg: float) -> np.ndarray:
-    return scene_mod.rotation_rpy_deg([0.0, 0.0, yaw_deg])
+    return rotation_rpy_deg([0.0, 0.0, yaw_deg])
 
 
 def _fcl_object(geom, R_WB=None, p_WB=None) -> fcl.CollisionObject:
@@ -200,7 +201,7 @@ class SceneGeometry:
             entries.append(_FclEntry(f"boxes[{i}]", _fcl_object(
                 fcl.Box(*np.asarray(box.size, float)), R, box.center), False))
         for i, obstacle in enumerate(scene.meshes):
-            solid = scene_mod.load_mesh_obstacle(obstacle)
+            solid = load_mesh_obstacle(obstacle)
             if solid.is_watertight and solid.volume < 0:
                 solid.invert()  # inside-out file: make the normals face free space
             v = np.asarray(solid.vertices, float)

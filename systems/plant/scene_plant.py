@@ -19,6 +19,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 
 from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.placement import load_mesh_obstacle
 
 # Rigid surfaces: painted walls, floor, furniture, glass; typical dry friction against
 # the drone's plastic feet (handbook range 0.4-0.7).
@@ -93,7 +94,7 @@ def _add_room(reg: _Registrar, room: scene_mod.Room) -> float:
 
 def _mesh_shape(obstacle: scene_mod.MeshObstacle) -> Mesh:
     """The obstacle in W as an in-memory OBJ (so any format trimesh reads works)."""
-    solid = scene_mod.load_mesh_obstacle(obstacle)
+    solid = load_mesh_obstacle(obstacle)
     obj = solid.export(file_type="obj")
     name = obstacle.name or "mesh"
     return Mesh(InMemoryMesh(mesh_file=MemoryFile(obj, ".obj", f"{name}.obj")), 1.0)

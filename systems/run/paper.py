@@ -21,7 +21,7 @@ from systems.run import paper_episodes as pe
 from aira_drake.evaluation.paper import light as pl
 from aira_drake.evaluation.paper import metrics as pm
 from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 FIGURES = {1: "fig1_light_fields.png", 2: "fig2_num_pd.png", 3: "fig3_tilt.png",
            4: "fig4_yaw_sweep.png", 5: "fig5_directions.png", 6: "fig6_los.png",

@@ -31,8 +31,10 @@ from pathlib import Path
 from aira_drake.guidance import rigs
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.scenario import Scenario, load_scenario, resolved_start, validate_scenario
-from aira_drake.scene.schema import (PAPER_SOURCE_NAMES, PaperSource, SceneError, load_scene,
-                              load_typed_yaml, start_pose)
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.placement import start_pose
+from aira_drake.scene.schema import PAPER_SOURCE_NAMES, PaperSource
+from aira_drake.typed_yaml import SceneError, load_typed_yaml
 from aira_drake.evaluation.results import (COLUMNS, PARAMETER_COLUMNS, ResultsFile,  # noqa: F401
                                       load_results, result_columns)
 
@@ -308,7 +310,7 @@ def _prepared(scenario: Scenario, light_source: str):
         from aira_drake.scene.geometry import SceneGeometry
         from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
         from aira_drake.light.reflections.settings import ReflectionSettings
-        from aira_drake.scene.schema import scene_content_hash
+        from aira_drake.scene.loading import scene_content_hash
 
         scene = scene_with_light_source(load_scene(scenario.scene_file), light_source)
         geometry = SceneGeometry.from_scene(scene)

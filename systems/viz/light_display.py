@@ -5,7 +5,7 @@ Static drawings (set once per episode), so they also appear in the HTML replay.
 
 import numpy as np
 
-from aira_drake.scene.schema import point_inside_box
+from aira_drake.scene.placement import point_inside_box
 
 LIGHT_MAP_PATH = "/light/reflected"  # outside /aira, which the overlay clears at start
 JUMPS_PATH = "/light/los_jumps"

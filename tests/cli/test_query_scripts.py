@@ -13,6 +13,7 @@ import pytest
 from aira_drake.light import emitters
 from aira_drake.light import light_field as lf
 from aira_drake.scene import schema as sc
+from aira_drake.scene.loading import load_scene
 
 REPO = Path(__file__).resolve().parents[2]
 LOS_HALL = REPO / "scenes" / "los_hall.yaml"
@@ -65,7 +66,7 @@ def test_irradiance_matches_lambertian_closed_form(at, normal, through_glass):
 def test_irradiance_matches_default_scene_with_paper_bulb():
     at, normal = (0.5, 0.0, 1.1), (0.0, 0.0, -1.0)
     out = irradiance_json(LOS_HALL, at, normal)
-    scene = sc.load_scene(LOS_HALL)
+    scene = load_scene(LOS_HALL)
     config = scene.emitters[0]
     pattern = emitters.make_pattern(config.pattern)
     expected = direct_closed_form(
@@ -108,7 +109,7 @@ def test_irradiance_bounces_per_order(tmp_path):
     assert out["total_w_m2"] == pytest.approx(direct + sum(orders), rel=1e-12)
     assert direct == irradiance_json(LAMBERTIAN, at, normal)["direct_w_m2"]
     # order 1 against an independent quadrature over the room's faces
-    scene = sc.load_scene(LAMBERTIAN)
+    scene = load_scene(LAMBERTIAN)
     assert orders[0] == pytest.approx(barry_first_bounce(scene, at, normal), rel=0.02)
     # the precomputation went to the cache and is reused, with the same answer
     assert len(list(cache.glob("reflections-*.npz"))) == 1
@@ -176,7 +177,7 @@ def test_light_field_compare_sources_writes_four_columns(tmp_path):
 
 @pytest.fixture(scope="module")
 def source_maps():
-    scene = sc.load_scene(LOS_HALL)
+    scene = load_scene(LOS_HALL)
     return lf.compare_paper_sources(scene, height_m=0.5, extent_m=1.0, resolution=21,
                                     section_samples=201)
 

@@ -14,7 +14,8 @@ import pytest
 
 from aira_drake.light import emitters
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import SceneError, load_scene
+from aira_drake.scene.loading import load_scene
+from aira_drake.typed_yaml import SceneError
 from systems.run.sweep import (SweepSpec, expand, load_results, run_sweep,
                               scene_with_light_source)
 from aira_drake.evaluation.results import (COLUMNS, ResultsFile, ResultsFileError, format_row,

@@ -20,7 +20,7 @@ from aira_drake.sensing import reading_filter as rf
 from aira_drake.frames import wrap_angle
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.guidance.light_estimates import fit_tilt_sweep, fit_yaw_sweep
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 PD = photodiode.Opt101Params()
 ADC = photodiode.AdcParams()

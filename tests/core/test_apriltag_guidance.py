@@ -11,7 +11,7 @@ from aira_drake.sensing import apriltag_tag
 from aira_drake.sensing import camera as cam
 from aira_drake.guidance import rigs
 from aira_drake.scenario import Scenario, load_scenario, validate_scenario
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 P_BC = [0.0, 0.0, -0.021]
 LEVEL = np.eye(3)

@@ -10,6 +10,7 @@ from scipy import integrate, signal
 from aira_drake.light import emitters
 from aira_drake.sensing import photodiode
 from aira_drake.scene import schema as scene
+from aira_drake.scene.loading import load_scene
 from aira_drake.light import spectra
 
 REPO = Path(__file__).resolve().parents[2]
@@ -157,7 +158,7 @@ def test_vcsel_footprint_peak_matches_closed_form():
 
 
 def test_emitters_from_default_scene():
-    hall = scene.load_scene(REPO / "scenes" / "los_hall.yaml")
+    hall = load_scene(REPO / "scenes" / "los_hall.yaml")
     (bulb,) = emitters.emitters_from_scene(hall)
     assert bulb.name == "ir_bulb"
     np.testing.assert_array_equal(bulb.p_WS, [0.0, 0.0, 0.05])
@@ -171,7 +172,7 @@ def test_emitters_from_default_scene():
 
 
 def test_scene_files_carry_the_calibrated_power():
-    hall = scene.load_scene(REPO / "scenes" / "los_hall.yaml")
+    hall = load_scene(REPO / "scenes" / "los_hall.yaml")
     p = emitters.IR_BULB_RADIANT_POWER_W
     assert hall.emitters[0].radiant_power_w == pytest.approx(p, rel=0.01)
     assert scene.Emitter().radiant_power_w == pytest.approx(p, rel=0.01)

@@ -10,6 +10,7 @@ import trimesh
 from trimesh.ray.ray_pyembree import RayMeshIntersector
 
 from aira_drake.scene import schema as sc
+from aira_drake.scene.loading import load_scene
 from aira_drake.scene.geometry import SURFACE_EPSILON_M, SceneGeometry
 
 REPO = Path(__file__).resolve().parents[2]
@@ -59,7 +60,7 @@ def test_room_mesh_covers_its_faces_and_stays_small(geom):
                                                        "room.walls")])
     expected_area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
     assert geom.mesh.area_faces[room].sum() == pytest.approx(expected_area, rel=1e-12)
-    hall = SceneGeometry.from_scene(sc.load_scene(REPO / "scenes" / "los_hall.yaml"))
+    hall = SceneGeometry.from_scene(load_scene(REPO / "scenes" / "los_hall.yaml"))
     assert 12 < len(hall.mesh.faces) <= 400  # subdivided, but a few hundred at most
     assert hall.mesh.area_faces.max() < 0.02 * hall.mesh.area_faces.sum()
 

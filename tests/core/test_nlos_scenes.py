@@ -16,7 +16,8 @@ import pytest
 
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.scene.schema import load_scene, point_inside_box, start_pose
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.placement import point_inside_box, start_pose
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 ENVS = [1, 2, 3, 4, 5]

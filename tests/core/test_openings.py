@@ -7,7 +7,7 @@ import pytest
 
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.openings import opening_ahead
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 REPO = Path(__file__).resolve().parents[2]
 

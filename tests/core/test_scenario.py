@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 from aira_drake.scenario import Scenario, load_scenario, resolved_start
-from aira_drake.scene.schema import SceneError, load_scene
+from aira_drake.scene.loading import load_scene
+from aira_drake.typed_yaml import SceneError
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from aira_drake.scene.schema import PaperSource, SceneError, load_scene
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.schema import PaperSource
+from aira_drake.typed_yaml import SceneError
 
 REPO = Path(__file__).resolve().parents[2]
 

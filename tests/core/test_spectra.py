@@ -9,9 +9,10 @@ import pytest
 from aira_drake.light import emitters
 from aira_drake.sensing import photodiode
 from aira_drake.scene import schema as scene
+from aira_drake.scene.loading import load_scene
 from aira_drake.light import spectra
 from aira_drake.scenario import Scenario, load_scenario, validate_scenario
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 REPO = Path(__file__).resolve().parents[2]
 LAM = spectra.WAVELENGTH_NM
@@ -105,7 +106,7 @@ def test_default_stack_rejects_lamp_light_relative_to_the_bulb():
 def test_bulb_in_band_power_is_what_the_40_m_calibration_fixes():
     in_band = emitters.IR_BULB_RADIANT_POWER_W * spectra.ir_bulb_default_stack_weight()
     assert in_band == pytest.approx(0.7305, abs=5e-4)  # the pre-spectra calibration
-    hall = scene.load_scene(REPO / "scenes" / "los_hall.yaml")
+    hall = load_scene(REPO / "scenes" / "los_hall.yaml")
     assert hall.emitters[0].spectrum == scene.IrBulbSpectrum()
     assert spectra.emitter_weights(hall.emitters, Scenario().filters)[0] == \
         pytest.approx(spectra.ir_bulb_default_stack_weight(), rel=1e-12)
@@ -167,5 +168,5 @@ def test_bad_spectra_and_daylight_name_the_key(tmp_path, text, key, problem):
     file = tmp_path / "scene.yaml"
     file.write_text(text + "\n")
     with pytest.raises(SceneError) as err:
-        scene.load_scene(file)
+        load_scene(file)
     assert err.value.key_path == key and problem in err.value.problem, str(err.value)

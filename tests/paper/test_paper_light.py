@@ -7,7 +7,7 @@ import pytest
 
 from aira_drake.evaluation.paper import light as pl
 from aira_drake.evaluation.paper.grids import REPO_ROOT
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 from systems.run import paper_episodes as pe
 from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid, named_grid
 from systems.run.paper import FIGURES
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 TINY = "tests/data/paper_tiny.yaml"
 
@@ -73,7 +73,7 @@ def test_a_bad_grid_names_the_key(tmp_path):
 
 
 def test_source_scene_files_swap_only_the_pattern(tmp_path):
-    from aira_drake.scene.schema import load_scene
+    from aira_drake.scene.loading import load_scene
 
     base = REPO_ROOT / "scenes" / "los_hall.yaml"
     path = pe.source_scene_file(base, "vcsel_lens2", tmp_path)

@@ -6,7 +6,7 @@ import numpy as np
 
 from aira_drake.evaluation.paper import plots as pp
 from aira_drake.evaluation.paper.grids import REPO_ROOT
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -16,7 +16,8 @@ from aira_drake.evaluation import episode
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.scene.geometry import FLOOR_LABEL, STATION_GLASS_LABEL, SceneGeometry
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import Station, load_scene
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.schema import Station
 from systems.run.episode_runner import run_episode
 
 ROOT = Path(__file__).resolve().parents[2]

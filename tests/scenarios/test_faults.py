@@ -16,7 +16,8 @@ from aira_drake import faults as F
 from aira_drake.vehicle.disturbances import Gust
 from aira_drake.guidance.photodiode_law import Estimate, GuidanceParams
 from aira_drake.scenario import Scenario, load_scenario
-from aira_drake.scene.schema import SceneError, Station
+from aira_drake.scene.schema import Station
+from aira_drake.typed_yaml import SceneError
 from systems.guidance.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate
 
 REPO = Path(__file__).resolve().parents[2]

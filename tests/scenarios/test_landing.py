@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 from systems.run.episode_runner import run_episode
 
 REPO = Path(__file__).resolve().parents[2]

@@ -11,7 +11,7 @@ import pytest
 
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 from systems.run.episode_runner import run_episode, simulate_episode
 
 REPO = Path(__file__).resolve().parents[2]

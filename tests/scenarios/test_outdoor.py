@@ -16,7 +16,8 @@ from aira_drake.light import spectra
 from aira_drake.light.daylight import Daylight, sun_direction_W
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import Ambient, load_scene
+from aira_drake.scene.loading import load_scene
+from aira_drake.scene.schema import Ambient
 from aira_drake.light.direct import direct_irradiance
 from systems.run.episode_runner import run_episode
 

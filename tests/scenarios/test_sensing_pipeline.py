@@ -78,7 +78,7 @@ def test_the_board_mismatch_is_drawn_from_the_seed_and_calibrated_at_start_up():
 
 def test_scenario_rejects_a_filter_window_shorter_than_the_burst_period():
     from aira_drake.scenario import validate_scenario
-    from aira_drake.scene.schema import SceneError
+    from aira_drake.typed_yaml import SceneError
 
     scenario = Scenario(altimeter=altimeter.AltimeterParams(enabled=True, period_s=0.2),
                         reading_filter=ReadingFilterParams(enabled=True, burst_period_s=0.1))

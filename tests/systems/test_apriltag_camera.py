@@ -64,7 +64,7 @@ def renderer():
 
 @pytest.fixture(scope="module")
 def view():
-    from aira_drake.scene.schema import load_scene
+    from aira_drake.scene.loading import load_scene
     from systems.sensors.camera_view import CameraView
 
     return CameraView(load_scene(HALL))

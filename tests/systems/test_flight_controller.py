@@ -8,7 +8,7 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
-from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.loading import load_scene
 from aira_drake.vehicle.airframe import (FlightControllerGains, hover_thrust_per_rotor_n,
                                 vehicle_params, wrap_angle, yaw_of)
 from systems.plant.flight_controller import FlightController, MakeFlightDiagram
@@ -150,7 +150,7 @@ def test_descent_ends_resting_on_the_floor(name):
 
 
 def test_descent_onto_the_station_pad():
-    scene = scene_mod.load_scene("scenes/los_hall.yaml")
+    scene = load_scene("scenes/los_hall.yaml")
     flight = _Flight("palm", p_W=(0.02, 0.03, 0.5), scene=scene)
     flight.setpoint([0, 0, -0.3, 0])
     flight.run(2.5)

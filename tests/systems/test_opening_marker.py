@@ -11,7 +11,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.openings import opening_ahead
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 from systems.viz.opening_marker import OPENING_PATH, OpeningMarker
 
 REPO = Path(__file__).resolve().parents[2]

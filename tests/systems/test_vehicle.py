@@ -14,6 +14,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.loading import load_scene
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.vehicle.airframe import (DJI_MINI_2, PALM_DRONE, FlightControllerGains,
                                 advance_yaw_setpoint, body_wrench_from_thrusts,
@@ -359,7 +360,7 @@ def test_drop_onto_floor_comes_to_rest(name):
 
 
 def test_drop_onto_station_pad_in_hall():
-    scene = scene_mod.load_scene("scenes/los_hall.yaml")
+    scene = load_scene("scenes/los_hall.yaml")
     p = PALM_DRONE
     top = scene.station.position[2]
     z, X, speed = _drop(p, scene, [0.01, -0.02, top + rest_height_m(p) + 0.05])
@@ -369,7 +370,7 @@ def test_drop_onto_station_pad_in_hall():
 
 
 def test_scene_geometry_registered():
-    scene = scene_mod.load_scene("scenes/los_hall.yaml")
+    scene = load_scene("scenes/los_hall.yaml")
     builder = DiagramBuilder()
     plant, scene_graph = AddFlightPlant(builder)
     AddSceneToPlant(plant, scene)

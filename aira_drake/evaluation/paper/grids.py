@@ -14,7 +14,8 @@ import dataclasses
 from pathlib import Path
 
 from aira_drake.paths import REPO_ROOT
-from aira_drake.scene.schema import PAPER_SOURCE_NAMES, SceneError, load_typed_yaml
+from aira_drake.scene.schema import PAPER_SOURCE_NAMES
+from aira_drake.typed_yaml import SceneError, load_typed_yaml
 
 GRID_DIR = REPO_ROOT / "scenes" / "paper"
 

@@ -15,7 +15,7 @@ from aira_drake.evaluation import power
 from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
 from systems.run.paper import FIGURES, load_trajectories, operating_ranges
 from aira_drake.evaluation.paper.values import PAPER_VALUES, PaperValue
-from aira_drake.scene.schema import load_scene
+from aira_drake.scene.loading import load_scene
 
 AGREE_LOW, AGREE_HIGH = 0.67, 1.5  # sim / paper within this band: "agrees"
 MIN_COVERAGE = 0.5  # a mean time or error needs touchdowns in half the episodes

@@ -171,7 +171,7 @@ class ReflectionModel:
             emitters: emitters.PointEmitter list (nominal powers).
             settings: the discretisation.
             cache_dir: directory for the cache file; None: no disk cache.
-            scene_hash: e.g. scene.scene_content_hash(path); enters the key.
+            scene_hash: e.g. scene.loading.scene_content_hash(path); enters the key.
         """
         key = _hash_inputs(geometry, emitters, settings, scene_hash)
         path = None
