@@ -15,6 +15,7 @@ from aira_drake.sensing import photodiode
 from aira_drake.guidance import rigs
 from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
+from aira_drake.vehicle.control import FlightControllerGains, hover_trim_integral
 from aira_drake.light.daylight import Daylight
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
@@ -132,8 +133,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     controller = AddFlightController(builder, quad, plant, params,
                                      rate_hz=scenario.controller_rate_hz,
                                      drone_state_port=estimated_state,
-                                     initial_integral=vehicle.hover_trim_integral(
-                                         params, vehicle.FlightControllerGains.for_vehicle(
+                                     initial_integral=hover_trim_integral(
+                                         params, FlightControllerGains.for_vehicle(
                                              params), motor_scales))
     controller.set_name(CONTROLLER)
 

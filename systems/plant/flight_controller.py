@@ -2,16 +2,17 @@
 
 It stands in for what the paper's drones accept over MAVLink (body-frame velocity and
 yaw rate, via Rosetta Drone on the DJI Mini 2). The control law itself is
-aira_drake.vehicle.airframe.cascaded_control (plain numpy); this system samples it.
+aira_drake.vehicle.control.cascaded_control (plain numpy); this system samples it.
 """
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from aira_drake.scene import schema as scene_mod
-from aira_drake.vehicle.airframe import (FlightControllerGains, VehicleParams, advance_yaw_setpoint,
-                                hover_thrust_per_rotor_n, hover_trim_integral,
-                                rotor_thrusts_with_integral, yaw_of)
+from aira_drake.vehicle.airframe import VehicleParams, hover_thrust_per_rotor_n
+from aira_drake.vehicle.control import (FlightControllerGains, advance_yaw_setpoint,
+                                        hover_trim_integral, rotor_thrusts_with_integral,
+                                        yaw_of)
 from systems.plant.quadrotor import (DEFAULT_PLANT_TIME_STEP_S, AddFlightPlant, AddQuadrotor,
                                ConnectQuadrotorToPlant, QuadrotorHandles)
 from systems.plant.scene_plant import AddSceneToPlant

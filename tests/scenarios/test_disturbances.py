@@ -8,7 +8,8 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from aira_drake.vehicle import disturbances as dist
-from aira_drake.vehicle.airframe import FlightControllerGains, vehicle_params
+from aira_drake.vehicle.airframe import vehicle_params
+from aira_drake.vehicle.control import FlightControllerGains
 from systems.plant.flight_controller import MakeFlightDiagram
 from systems.plant.state_estimator import VelocityDriftEstimator
 from systems.plant.wind import WindDrag
@@ -134,8 +135,8 @@ def test_bad_disturbances_name_the_key(bad, key):
 
 @pytest.mark.parametrize("name", ["palm", "mini2"])
 def test_hover_trim_makes_the_actual_wrench_exactly_the_weight(name):
-    from aira_drake.vehicle.airframe import (body_wrench_from_thrusts, hover_trim_integral,
-                                    rotor_thrusts_with_integral)
+    from aira_drake.vehicle.airframe import body_wrench_from_thrusts
+    from aira_drake.vehicle.control import hover_trim_integral, rotor_thrusts_with_integral
 
     p = vehicle_params(name)
     gains = FlightControllerGains.for_vehicle(p)

@@ -9,8 +9,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
 from aira_drake.scene.loading import load_scene
-from aira_drake.vehicle.airframe import (FlightControllerGains, hover_thrust_per_rotor_n,
-                                vehicle_params, wrap_angle, yaw_of)
+from aira_drake.frames import wrap_angle
+from aira_drake.vehicle.airframe import hover_thrust_per_rotor_n, vehicle_params
+from aira_drake.vehicle.control import FlightControllerGains, yaw_of
 from systems.plant.flight_controller import FlightController, MakeFlightDiagram
 from systems.plant.quadrotor import rest_height_m
 

@@ -15,11 +15,11 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from aira_drake.scene import schema as scene_mod
 from aira_drake.scene.loading import load_scene
-from aira_drake.vehicle import airframe as vehicle
-from aira_drake.vehicle.airframe import (DJI_MINI_2, PALM_DRONE, FlightControllerGains,
-                                advance_yaw_setpoint, body_wrench_from_thrusts,
-                                cascaded_control, hover_thrust_per_rotor_n, mix_x,
-                                rotor_thrusts_for_setpoint, vehicle_params)
+from aira_drake.vehicle.airframe import (DJI_MINI_2, PALM_DRONE, body_wrench_from_thrusts,
+                                         hover_thrust_per_rotor_n, mix_x, vehicle_params)
+from aira_drake.vehicle.control import (MAX_LIFT_FRACTION, MIN_LIFT_G, FlightControllerGains,
+                                        advance_yaw_setpoint, cascaded_control,
+                                        rotor_thrusts_for_setpoint)
 from systems.plant.quadrotor import (AddFlightPlant, AddQuadrotor, ConnectQuadrotorToPlant,
                                rest_height_m)
 from systems.plant.scene_plant import AddSceneToPlant
@@ -79,7 +79,7 @@ def test_params_yaml_round_trip_and_sanity(name):
     assert again == p
     # Can hover with margin, and the controller's lift ceiling is above hover.
     assert 4 * p.max_thrust_per_rotor_n > 1.5 * p.mass_kg * G
-    assert vehicle.MAX_LIFT_FRACTION * 4 * p.max_thrust_per_rotor_n > p.mass_kg * G
+    assert MAX_LIFT_FRACTION * 4 * p.max_thrust_per_rotor_n > p.mass_kg * G
 
 
 # ----------------------------------------------------------------------------------
@@ -201,7 +201,7 @@ def test_law_velocity_in_heading_frame_and_limits():
     assert tilt == pytest.approx(p.max_tilt_deg)
     # A fast descent command never asks for less than MIN_LIFT_G g.
     drop = _law(p, v_sp=(0, 0, -50.0), v=(0, 0, 0))
-    assert drop.collective_thrust_n >= vehicle.MIN_LIFT_G * p.mass_kg * G - 1e-12
+    assert drop.collective_thrust_n >= MIN_LIFT_G * p.mass_kg * G - 1e-12
 
 
 def test_advance_yaw_setpoint_integrates_clamps_and_wraps():
