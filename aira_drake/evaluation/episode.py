@@ -109,6 +109,16 @@ def on_pad(p_W, station) -> bool:
             and abs(-s * dx + c * dy) <= 0.5 * station.pad_size[1])
 
 
+def height_above_support_m(p_W, scene) -> float:
+    """m, height of the point p_W above the surface below it: the pad's glass where
+    on_pad, else the floor (the room's, or z = 0 in a scene without a room). What the
+    drone's altimeter reads, and what tells a touchdown."""
+    support_z = scene.room.min[2] if scene.room is not None else 0.0
+    if on_pad(p_W, scene.station):
+        support_z = scene.station.position[2]
+    return float(p_W[2] - support_z)
+
+
 def classify_outcome(*, touched_down: bool, p_touchdown_W, station, lost: bool,
                      crash_point=None, aborted: bool = False) -> str:
     """The outcome of an episode that has ended (crash, touchdown, loss, abort, or time

@@ -6,7 +6,7 @@ from pydrake.systems.framework import LeafSystem
 
 from aira_drake.guidance import apriltag_law as law
 from aira_drake import frames
-from aira_drake.evaluation.episode import on_pad
+from aira_drake.evaluation.episode import height_above_support_m
 
 
 class AprilTagGuidance(LeafSystem):
@@ -40,8 +40,7 @@ class AprilTagGuidance(LeafSystem):
         # A parameter, not a constant: a sweep sets it per run (set_params).
         self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
         self._p_BC = np.asarray(p_BC, float)
-        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
-        self._station = scene.station
+        self._scene = scene
         self._detection_port = self.DeclareVectorInputPort("detection", 4)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
         initial = (law.AprilTagState(), law.AprilTagCommand(np.zeros(3), 0.0, "search"))
@@ -71,10 +70,7 @@ class AprilTagGuidance(LeafSystem):
 
     def altitude_m(self, p_WB) -> float:
         """The altimeter: CoM height above the pad or the floor below it."""
-        support_z = self._floor_z
-        if self._station is not None and on_pad(p_WB, self._station):
-            support_z = self._station.position[2]
-        return float(p_WB[2] - support_z)
+        return height_above_support_m(p_WB, self._scene)
 
     def _update(self, context, state):
         memory, _ = context.get_abstract_state(self._memory_index).get_value()

@@ -7,7 +7,7 @@ from pydrake.systems.framework import LeafSystem
 
 from aira_drake import frames
 from aira_drake.guidance import photodiode_law as guidance
-from aira_drake.evaluation.episode import on_pad
+from aira_drake.evaluation.episode import height_above_support_m
 
 
 class Guidance(LeafSystem):
@@ -41,8 +41,7 @@ class Guidance(LeafSystem):
         super().__init__()
         self._rig = rig
         self._dt = 1.0 / rate_hz
-        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
-        self._station = scene.station
+        self._scene = scene
         self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
         n = len(rig.mounts)
         self._readings_port = self.DeclareVectorInputPort("readings", n)
@@ -96,12 +95,10 @@ class Guidance(LeafSystem):
         x = np.asarray(drone_state)
         p_WB, v_WB = x[4:7], x[10:13]
         yaw = frames.yaw_from_quaternion_wxyz(x[0:4])
-        support_z = self._floor_z
-        if self._station is not None and on_pad(p_WB, self._station):
-            support_z = self._station.position[2]
         R_WB = frames.rotation_from_quaternion_wxyz(x[0:4])
-        return guidance.Estimate(altitude_m=float(p_WB[2] - support_z), yaw_rad=yaw,
-                                 v_H=frames.heading_velocity(v_WB, yaw), up_B=R_WB[2].copy())
+        return guidance.Estimate(altitude_m=height_above_support_m(p_WB, self._scene),
+                                 yaw_rad=yaw, v_H=frames.heading_velocity(v_WB, yaw),
+                                 up_B=R_WB[2].copy())
 
     def _update(self, context, state):
         params = context.get_abstract_parameter(self._params_index).get_value()

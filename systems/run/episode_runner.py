@@ -138,13 +138,12 @@ class _EpisodeMonitor:
         self._lost_index = names_.index("lost")
         # The camera baseline's law has no aborted phase.
         self._aborted_index = names_.index("aborted") if "aborted" in names_ else None
-        self._station = scene.station
-        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
+        self._scene = scene
         self._half_height = 0.5 * params.collision_box_m[2]
         # Above the highest support the drone cannot be resting: a cheap test every step.
+        floor_z = scene.room.min[2] if scene.room is not None else 0.0
         self._highest_rest_z = self._half_height + REST_GAP_M + max(
-            self._floor_z,
-            scene.station.position[2] if scene.station is not None else self._floor_z)
+            floor_z, scene.station.position[2] if scene.station is not None else floor_z)
         self._watch = episode.CrashWatch(geometry, params.collision_box_m)
         self._check_period_s = check_period_s
         self._next_check_s = 0.0
@@ -179,10 +178,8 @@ class _EpisodeMonitor:
             self._resting_since = None
             return EventStatus.Succeeded()
         p_WB, v_WB = x[4:7], x[10:13]
-        support_z = self._floor_z
-        if episode.on_pad(p_WB, self._station):
-            support_z = self._station.position[2]
-        resting = (p_WB[2] - self._half_height - support_z < REST_GAP_M
+        p_W_underside = (p_WB[0], p_WB[1], p_WB[2] - self._half_height)
+        resting = (episode.height_above_support_m(p_W_underside, self._scene) < REST_GAP_M
                    and np.linalg.norm(v_WB) < REST_SPEED_M_S)
         if not resting:
             self._resting_since = None

@@ -8,7 +8,7 @@ import pytest
 
 from aira_drake.evaluation import episode
 from aira_drake import frames
-from aira_drake.scene.schema import Station
+from aira_drake.scene.schema import Room, Scene, Station
 
 
 def test_phase_changes_reports_each_change_once():
@@ -26,6 +26,15 @@ def test_on_pad_uses_the_pad_rectangle_and_its_yaw():
     turned = Station(position=[0.0, 0.0, 0.1], pad_size=[0.20, 0.25], yaw_deg=90.0)
     assert episode.on_pad([0.12, 0.0, 0.2], turned)
     assert not episode.on_pad([0.0, 0.12, 0.2], turned)
+
+
+def test_height_above_support_is_over_the_glass_on_the_pad_else_the_floor():
+    station = Station(position=[1.0, 2.0, 0.1], pad_size=[0.20, 0.25])
+    room = Room(min=[-5.0, -5.0, -0.5], max=[5.0, 5.0, 3.0])
+    scene = Scene(room=room, station=station)
+    assert episode.height_above_support_m([1.05, 2.1, 1.1], scene) == 1.1 - 0.1
+    assert episode.height_above_support_m([1.2, 2.0, 1.1], scene) == 1.1 - (-0.5)
+    assert episode.height_above_support_m([0.0, 0.0, 0.7], Scene()) == 0.7  # no room: z = 0
 
 
 def test_classify_outcome_never_calls_a_miss_landed():
