@@ -12,6 +12,7 @@ from aira_drake.guidance import photodiode_law as guidance_lib
 from aira_drake.sensing import altimeter
 from aira_drake.sensing import pd_mismatch
 from aira_drake.sensing import photodiode
+from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.guidance import rigs
 from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
@@ -175,6 +176,9 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     noise.set_name(NOISE)
     servo = builder.AddSystem(TiltServo(scenario.servo))
     servo.set_name(SERVO)
+    # What a reading means (dark output, noise, ADC step, saturation), from the same
+    # photodiode and ADC as the PhotodiodeArray: the readings' consumers assume it.
+    reading = reading_constants(scenario.photodiode, scenario.adc)
     guide = builder.AddSystem(Guidance(rig, scenario.guidance, scenario.guidance_rate_hz,
                                        scene))
     guide.set_name(GUIDANCE)
@@ -210,8 +214,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     readings_port = raw_readings
     if scenario.reading_filter.enabled or scenario.pd_mismatch.enabled:
         reading_filter = builder.AddSystem(ReadingFilter(
-            num_pd, scenario.reading_filter, scenario.adc.sample_rate_hz,
-            scenario.photodiode.dark_output_v, board_estimate))
+            num_pd, scenario.reading_filter, scenario.adc.sample_rate_hz, reading,
+            board_estimate))
         reading_filter.set_name(READING_FILTER)
         builder.Connect(raw_readings, reading_filter.get_raw_readings_input_port())
         readings_port = reading_filter.get_readings_output_port()

@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from aira_drake.sensing.reading_constants import ReadingConstants
+
 
 @dataclasses.dataclass
 class ReadingFilterParams:
@@ -46,11 +48,11 @@ class ReadingFilterParams:
     # s, the interference's period the window must span: the altimeter's 100 ms
     # inter-measurement period (aira_drake/sensing/altimeter.py).
     burst_period_s: float = 0.100
-    # Threshold above the reference, in units of noise_rms_v. 3 sigma: a clean sample is
-    # taken for a burst with probability ~2 % (difference of two noisy samples).
+    # Threshold above the reference, in units of the noise of one sample (the OPT101's
+    # dark output noise, ReadingConstants.noise_rms_v: 300 uVrms, SBBS002). 3 sigma: a
+    # clean sample is taken for a burst with probability ~2 % (difference of two noisy
+    # samples).
     noise_sigmas: float = 3.0
-    # V rms, the OPT101's dark output noise (SBBS002: 300 uVrms), the noise of one sample.
-    noise_rms_v: float = 300e-6
     # Plus this fraction of the level above dark: the light may depart from the trend
     # between samples (a yaw sweep at 90 deg/s bends a cosine lobe by a few % per 20 ms;
     # the paper's NLOS line-of-sight "exponential jump" grows by several % per sample and
@@ -69,8 +71,8 @@ def validate_reading_filter(params: ReadingFilterParams, sample_rate_hz: float) 
     """Raises ValueError naming the field that cannot be used."""
     if not params.burst_period_s > 0:
         raise ValueError(f"burst_period_s must be > 0, got {params.burst_period_s}")
-    if params.noise_sigmas < 0 or params.noise_rms_v < 0 or params.relative_step < 0:
-        raise ValueError("noise_sigmas, noise_rms_v and relative_step must be >= 0")
+    if params.noise_sigmas < 0 or params.relative_step < 0:
+        raise ValueError("noise_sigmas and relative_step must be >= 0")
     w = window_samples(params, sample_rate_hz)
     if not 0 <= params.delay_samples < w:
         raise ValueError(f"delay_samples must lie in [0, {w - 1}] (the window holds {w} "
@@ -118,8 +120,9 @@ def _trend_prediction(recent_v, recent_clean, last_clean_v) -> np.ndarray:
 
 
 def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
-                dark_v: float) -> tuple[FilterMemory, np.ndarray]:
-    """(new memory, (N,) V filtered readings) after the raw ADC readings `sample_v`."""
+                reading: ReadingConstants) -> tuple[FilterMemory, np.ndarray]:
+    """(new memory, (N,) V filtered readings) after the raw ADC readings `sample_v`;
+    `reading`: the photodiodes' dark output and noise."""
     x = np.asarray(sample_v, float)
     leaving_v, leaving_clean = memory.recent_v[0], memory.recent_clean[0]
     recent = np.vstack([memory.recent_v[1:], x])
@@ -128,8 +131,8 @@ def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
     last_clean = np.where(first, x, memory.last_clean_v)
     flags_before = np.vstack([memory.recent_clean[1:], np.zeros(len(x), bool)])
     expected = _trend_prediction(recent, flags_before, last_clean)
-    tau = (params.noise_sigmas * params.noise_rms_v
-           + params.relative_step * np.maximum(expected - dark_v, 0.0))
+    tau = (params.noise_sigmas * reading.noise_rms_v
+           + params.relative_step * np.maximum(expected - reading.dark_v, 0.0))
     clean = first | (x <= np.maximum(expected, rolling_min) + tau)
     # A burst is shorter than the period the window spans, so it leaves a clean sample
     # in every window: a run of W flagged samples is the light rising, not a burst.
@@ -175,12 +178,12 @@ def _interpolated(recent, flags, before, delay: int) -> np.ndarray:
 
 
 def filter_series(samples_v, params: ReadingFilterParams, sample_rate_hz: float,
-                  dark_v: float) -> np.ndarray:
+                  reading: ReadingConstants) -> np.ndarray:
     """(K, N) filtered readings of a (K, N) series of raw readings, one row per sample."""
     x = np.asarray(samples_v, float)
     x = x.reshape(len(x), -1)
     memory = initial_memory(x.shape[1], window_samples(params, sample_rate_hz))
     out = np.empty_like(x)
     for k, row in enumerate(x):
-        memory, out[k] = filter_step(memory, row, params, dark_v)
+        memory, out[k] = filter_step(memory, row, params, reading)
     return out

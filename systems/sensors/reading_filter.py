@@ -6,6 +6,7 @@ from pydrake.systems.framework import LeafSystem
 
 from aira_drake.sensing import pd_mismatch
 from aira_drake.sensing import reading_filter
+from aira_drake.sensing.reading_constants import ReadingConstants
 
 
 class ReadingFilter(LeafSystem):
@@ -28,16 +29,17 @@ class ReadingFilter(LeafSystem):
     The memory (an abstract state) takes one sample per ADC period: the update at t_k
     files the reading the PhotodiodeArray held just before t_k, and the output runs the
     same step on the current reading, so the guidance sees the reading of each sample
-    with no extra delay. The filter and calibration settings are abstract parameters.
+    with no extra delay. The filter and calibration settings are abstract parameters;
+    `reading` (the photodiodes' dark output and noise) is fixed with the hardware.
     """
 
     def __init__(self, num_photodiodes: int, params: reading_filter.ReadingFilterParams,
-                 sample_rate_hz: float, dark_v: float,
+                 sample_rate_hz: float, reading: ReadingConstants,
                  calibration: pd_mismatch.PdMismatch | None = None):
         super().__init__()
         reading_filter.validate_reading_filter(params, sample_rate_hz)
         self._n = num_photodiodes
-        self._dark_v = dark_v
+        self._reading = reading
         self._window = reading_filter.window_samples(params, sample_rate_hz)
         calibration = calibration or pd_mismatch.PdMismatch.ideal(num_photodiodes)
         self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
@@ -65,10 +67,10 @@ class ReadingFilter(LeafSystem):
         calibration = context.get_abstract_parameter(self._calibration_index).get_value()
         memory = context.get_abstract_state(self._memory_index).get_value()
         corrected = pd_mismatch.corrected_readings_v(self._raw_port.Eval(context),
-                                                     calibration, self._dark_v)
+                                                     calibration, self._reading.dark_v)
         if not params.enabled:
             return memory, corrected
-        return reading_filter.filter_step(memory, corrected, params, self._dark_v)
+        return reading_filter.filter_step(memory, corrected, params, self._reading)
 
     def _update(self, context, state):
         if not context.get_abstract_parameter(self._params_index).get_value().enabled:

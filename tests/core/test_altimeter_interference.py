@@ -17,6 +17,7 @@ from aira_drake.light import spectra
 from aira_drake.light import direct as transport
 from aira_drake.light import emitters as emitters_lib
 from aira_drake.sensing import reading_filter as rf
+from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.frames import wrap_angle
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.guidance.light_estimates import fit_tilt_sweep, fit_yaw_sweep
@@ -64,7 +65,7 @@ def _readings(ground, p_WB, yaw_fn, tilt_fn, samples, params, rng, bursts):
 
 def _filtered(v):
     return rf.filter_series(v, rf.ReadingFilterParams(), ADC.sample_rate_hz,
-                            PD.dark_output_v)[:, 0]
+                            reading_constants(PD, ADC))[:, 0]
 
 
 def _rms_deg(errors):

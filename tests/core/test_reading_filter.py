@@ -4,9 +4,12 @@ import numpy as np
 import pytest
 
 from aira_drake.sensing import reading_filter as rf
+from aira_drake.sensing.photodiode import AdcParams, Opt101Params
+from aira_drake.sensing.reading_constants import reading_constants
 
-DARK_V = 7.5e-3  # V, OPT101 dark output
-NOISE_V = 300e-6  # V rms, OPT101 dark noise
+READING = reading_constants(Opt101Params(), AdcParams())  # what the filter assumes
+DARK_V = READING.dark_v  # V, OPT101 dark output (7.5 mV)
+NOISE_V = READING.noise_rms_v  # V rms, OPT101 dark noise (300 uV)
 RATE_HZ = 50.0
 
 
@@ -28,7 +31,7 @@ def test_bursts_on_a_noisy_ramp_are_removed_and_clean_samples_kept():
     light = DARK_V + 0.02 + 2e-5 * k  # rising 1 mV/s ... a slow approach
     burst = np.where(_bursts(k), 8e-3, 0.0)  # 8 mV: 27 sigma, 30 % of the light
     noisy = light + NOISE_V * rng.standard_normal(k.size)
-    out = rf.filter_series(noisy + burst, rf.ReadingFilterParams(), RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(noisy + burst, rf.ReadingFilterParams(), RATE_HZ, READING)[:, 0]
     raw_rms = np.sqrt(np.mean((noisy + burst - light) ** 2))
     out_rms = np.sqrt(np.mean((out - light) ** 2))
     assert raw_rms > 4e-3
@@ -43,7 +46,7 @@ def test_without_bursts_the_filter_changes_almost_nothing():
     k = np.arange(1000)
     noisy = (DARK_V + 0.05 + 0.01 * np.sin(2 * np.pi * k / 200)
              + NOISE_V * rng.standard_normal(k.size))
-    out = rf.filter_series(noisy, rf.ReadingFilterParams(), RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(noisy, rf.ReadingFilterParams(), RATE_HZ, READING)[:, 0]
     assert np.mean(out == noisy) > 0.97
     assert np.max(np.abs(out - noisy)) < 4 * NOISE_V
 
@@ -52,12 +55,12 @@ def test_a_genuine_step_or_fast_rise_is_followed_within_the_window():
     params = rf.ReadingFilterParams()
     w = rf.window_samples(params, RATE_HZ)
     step = np.r_[np.full(20, 0.02), np.full(30, 0.06)]
-    out = rf.filter_series(step, params, RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(step, params, RATE_HZ, READING)[:, 0]
     assert np.all(out[20 + w:] == 0.06)
     assert np.all(out[20:20 + w] <= 0.06)
     # A rise far faster than the threshold per sample is followed, W samples late at most.
     rise = np.r_[np.full(20, 0.01), 0.01 + 2e-3 * np.arange(1, 41)]
-    out = rf.filter_series(rise, params, RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(rise, params, RATE_HZ, READING)[:, 0]
     assert np.all(out[20 + w:] == rise[20 + w:])
 
 
@@ -66,10 +69,10 @@ def test_delayed_interpolation_is_exact_on_a_noise_free_ramp():
     k = np.arange(200)
     light = 0.02 + 1e-4 * k
     raw = light + np.where(_bursts(k), 5e-3, 0.0)
-    out = rf.filter_series(raw, params, RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(raw, params, RATE_HZ, READING)[:, 0]
     assert out[20:] == pytest.approx(light[20 - 3:-3], abs=1e-12)
     # The causal filter extrapolates the trend: exact too on a ramp.
-    causal = rf.filter_series(raw, rf.ReadingFilterParams(), RATE_HZ, DARK_V)[:, 0]
+    causal = rf.filter_series(raw, rf.ReadingFilterParams(), RATE_HZ, READING)[:, 0]
     assert causal[20:] == pytest.approx(light[20:], abs=1e-12)
 
 
@@ -77,7 +80,7 @@ def test_small_bursts_below_the_threshold_pass_bounded():
     k = np.arange(300)
     light = np.full(k.size, 0.03)
     raw = light + np.where(_bursts(k), 0.5e-3, 0.0)  # below 3 sigma + 10 %
-    out = rf.filter_series(raw, rf.ReadingFilterParams(), RATE_HZ, DARK_V)[:, 0]
+    out = rf.filter_series(raw, rf.ReadingFilterParams(), RATE_HZ, READING)[:, 0]
     assert np.max(np.abs(out - light)) <= 0.5e-3 + 1e-12
 
 
@@ -93,7 +96,7 @@ def test_reading_filter_system_matches_the_core_step_by_step():
            + np.where(_bursts(k), 4e-3, 0.0)[:, None])
     calibration = pd_mismatch.PdMismatch(np.array([1.02, 0.97]), np.array([1e-3, -5e-4]))
     params = rf.ReadingFilterParams(enabled=True)
-    system = ReadingFilter(2, params, RATE_HZ, DARK_V, calibration)
+    system = ReadingFilter(2, params, RATE_HZ, READING, calibration)
     context = system.CreateDefaultContext()
     simulator = Simulator(system, context)
     dt = 1.0 / RATE_HZ
@@ -103,5 +106,5 @@ def test_reading_filter_system_matches_the_core_step_by_step():
         outputs.append(system.get_readings_output_port().Eval(context).copy())
         simulator.AdvanceTo((i + 0.5) * dt)  # the update at i dt files this sample
     corrected = pd_mismatch.corrected_readings_v(raw, calibration, DARK_V)
-    expected = rf.filter_series(corrected, params, RATE_HZ, DARK_V)
+    expected = rf.filter_series(corrected, params, RATE_HZ, READING)
     assert np.array(outputs) == pytest.approx(expected, abs=1e-15)
