@@ -14,7 +14,7 @@ from aira_drake.sensing.camera import CameraParams, validate_camera
 from aira_drake.sensing.altimeter import AltimeterParams, validate_altimeter
 from aira_drake.vehicle.disturbances import Disturbances, validate_disturbances
 from aira_drake.faults import Fault, fault_problems
-from aira_drake.guidance.photodiode_law import GuidanceParams
+from aira_drake.guidance.params import GuidanceParams
 from aira_drake.sensing.pd_mismatch import CalibrationParams, PdMismatchParams
 from aira_drake.sensing.photodiode import AdcParams, Opt101Params
 from aira_drake.sensing.reading_filter import ReadingFilterParams, validate_reading_filter

@@ -8,12 +8,12 @@ from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
 from aira_drake.vehicle import disturbances as disturbances_lib
 from aira_drake.light import emitters as emitters_lib
 from aira_drake import faults as faults_lib
-from aira_drake.guidance import photodiode_law as guidance_lib
 from aira_drake.sensing import altimeter
 from aira_drake.sensing import pd_mismatch
 from aira_drake.sensing import photodiode
 from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.guidance import rigs
+from aira_drake.guidance.state import PHASES
 from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.light.daylight import Daylight
@@ -177,10 +177,10 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     servo = builder.AddSystem(TiltServo(scenario.servo))
     servo.set_name(SERVO)
     # What a reading means (dark output, noise, ADC step, saturation), from the same
-    # photodiode and ADC as the PhotodiodeArray: the readings' consumers assume it.
+    # photodiode and ADC as the PhotodiodeArray: the guidance and the filter assume it.
     reading = reading_constants(scenario.photodiode, scenario.adc)
     guide = builder.AddSystem(Guidance(rig, scenario.guidance, scenario.guidance_rate_hz,
-                                       scene))
+                                       scene, reading))
     guide.set_name(GUIDANCE)
 
     jitter = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, 1,
@@ -245,7 +245,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
             readings_port=raw_readings,
             tilt_port=servo.get_tilt_output_port(),
             phase_port=guide.get_phase_output_port(),
-            phase_names=list(guidance_lib.PHASES),
+            phase_names=list(PHASES),
             full_scale_v=photodiode.saturation_voltage(scenario.photodiode),
             p_start_W=resolved_start(scenario, scene)[0])
         from systems.viz.opening_marker import OpeningMarker

@@ -1,8 +1,8 @@
 """What the guidance can tell, from its own inputs, about a sensor gone wrong.
 
 Pure functions on readings (V) and servo angles (rad). The guidance law
-(aira_drake.guidance.photodiode_law) stops and hovers while one of them fires ("hold"), searches
-again once it clears, and aborts when it does not clear in time.
+(aira_drake.guidance.recovery) stops and hovers while one of them fires ("hold"),
+searches again once it clears, and aborts when it does not clear in time.
 """
 
 import numpy as np

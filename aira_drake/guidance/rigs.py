@@ -85,7 +85,7 @@ def make_rig(name: str, radius_m: float = 0.04) -> Rig:
     receiver, the ratio of the sweep's first harmonic to its mean equals
     cot(elevation of the bulb) = r / h (ground distance over height) while the bulb is
     less than 45 deg off the normal: the law uses that as its range estimate and
-    stopping rule (aira_drake.guidance.photodiode_law).
+    stopping rule (aira_drake.guidance.yaw_search).
     """
     if radius_m <= 0:
         raise ValueError(f"radius_m must be > 0, got {radius_m}")

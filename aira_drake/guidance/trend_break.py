@@ -55,23 +55,20 @@ import math
 
 import numpy as np
 
-from aira_drake.sensing.photodiode import AdcParams, Opt101Params, lsb_v
-
-_OPT101 = Opt101Params()
-_ADC = AdcParams()
+from aira_drake.sensing.reading_constants import ReadingConstants
 
 
 @dataclasses.dataclass(frozen=True)
 class TrendBreakParams:
-    """Tuning of the detector for one OPT101 channel sampled at the guidance rate."""
+    """Tuning of the detector for one OPT101 channel sampled at the guidance rate.
 
-    # V, OPT101 dark output "approximately 7.5 mV" (SBBS002), subtracted before the log.
-    dark_v: float = _OPT101.dark_output_v
-    # V rms, noise of one reading at low light: the OPT101 dark noise (300 uV rms,
-    # SBBS002) and the ADC quantisation (125 uV LSB, uniform: LSB / sqrt(12)) in
-    # quadrature = 302 uV. Shot noise is ignored: it matters only at strong light, where
-    # the relative-step test dominates.
-    noise_v: float = math.sqrt(_OPT101.dark_noise_vrms**2 + lsb_v(_ADC) ** 2 / 12.0)
+    The reading's own constants come with each sample (ReadingConstants): its dark
+    output, subtracted before the log, and noise_v = ReadingConstants.reading_noise_v,
+    the noise of one reading at low light (OPT101 dark noise and ADC quantisation in
+    quadrature: 302 uV for the 300 uV rms OPT101 on the 125 uV ADS1115 step). Shot noise
+    is ignored: it matters only at strong light, where the relative-step test dominates.
+    """
+
     # Signals below floor_sigmas * noise_v are clamped to it before the log, so noise
     # around zero does not swing ln(s) to -inf. 3 sigma ~ 0.9 mV, ~7 ADC codes.
     floor_sigmas: float = 3.0
@@ -109,10 +106,9 @@ class TrendBreakParams:
     # restarts the window: 5 samples at 25 Hz.
     max_gap_s: float = 0.2
 
-    @property
-    def floor_v(self) -> float:
+    def floor_v(self, reading: ReadingConstants) -> float:
         """V above dark below which signals are clamped before the log."""
-        return self.floor_sigmas * self.noise_v
+        return self.floor_sigmas * reading.reading_noise_v
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,8 +141,8 @@ def validate_params(params: TrendBreakParams) -> None:
         raise ValueError(f"confirm_samples must be >= 1, got {params.confirm_samples}")
     if not params.min_ratio > 1.0:
         raise ValueError(f"min_ratio must be > 1, got {params.min_ratio}")
-    if not (params.noise_v > 0 and params.floor_sigmas > 0 and params.k_sigma > 0):
-        raise ValueError("noise_v, floor_sigmas and k_sigma must be > 0")
+    if not (params.floor_sigmas > 0 and params.k_sigma > 0):
+        raise ValueError("floor_sigmas and k_sigma must be > 0")
     if params.flat_fraction < 0:
         raise ValueError(f"flat_fraction must be >= 0, got {params.flat_fraction}")
 
@@ -165,13 +161,14 @@ def _line_fit(t: np.ndarray, y: np.ndarray) -> tuple[float, float, float, float]
 
 
 def trend_break_step(state: TrendBreakState, t_s: float, reading_v: float,
-                     params: TrendBreakParams = TrendBreakParams()
+                     reading: ReadingConstants, params: TrendBreakParams = TrendBreakParams()
                      ) -> tuple[TrendBreakState, TrendBreak | None]:
     """Feeds one sample (t [s], reading [V]); returns the new state and a break or None.
 
-    Samples must come in increasing time. ``state`` is not changed.
+    `reading`: the constants of the photodiode's readings. Samples must come in
+    increasing time. ``state`` is not changed.
     """
-    y_new = math.log(max(reading_v - params.dark_v, params.floor_v))
+    y_new = math.log(max(reading_v - reading.dark_v, params.floor_v(reading)))
     times, logs = state.times_s, state.log_signal
     if times and (t_s <= times[-1] or t_s - times[-1] > params.max_gap_s):
         times, logs = (), ()  # out of order or after a gap: start a new window
@@ -190,7 +187,7 @@ def trend_break_step(state: TrendBreakState, t_s: float, reading_v: float,
     # half its step there); the confirming samples after it carry the tests.
     t_post = t[n_fit + 1:]
     predicted = level + slope * (t_post - t_mean)
-    sigma_meas = params.noise_v / np.exp(predicted)
+    sigma_meas = reading.reading_noise_v / np.exp(predicted)
     sigma = np.sqrt(sigma_meas**2 + sigma_fit**2)
     residual = y[n_fit + 1:] - predicted
     threshold = np.maximum(math.log(params.min_ratio), params.k_sigma * sigma)
@@ -207,14 +204,14 @@ def trend_break_step(state: TrendBreakState, t_s: float, reading_v: float,
                                breaks=state.breaks + 1), found
 
 
-def detect_trend_breaks(times_s, readings_v, params: TrendBreakParams = TrendBreakParams()
-                        ) -> list[TrendBreak]:
+def detect_trend_breaks(times_s, readings_v, reading: ReadingConstants,
+                        params: TrendBreakParams = TrendBreakParams()) -> list[TrendBreak]:
     """Every break in a whole trace (a log, a synthetic test), fed sample by sample."""
     validate_params(params)
     state = TrendBreakState()
     found = []
     for t, v in zip(np.asarray(times_s, float), np.asarray(readings_v, float)):
-        state, hit = trend_break_step(state, float(t), float(v), params)
+        state, hit = trend_break_step(state, float(t), float(v), reading, params)
         if hit is not None:
             found.append(hit)
     return found

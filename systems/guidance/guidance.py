@@ -6,15 +6,23 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from aira_drake import frames
-from aira_drake.guidance import photodiode_law as guidance
 from aira_drake.evaluation.episode import height_above_support_m
+from aira_drake.guidance import photodiode_law
+from aira_drake.guidance.commands import Command
+from aira_drake.guidance.params import GuidanceParams
+from aira_drake.guidance.roles import rig_roles
+from aira_drake.guidance.state import PHASES, Estimate, GuidanceState
+from aira_drake.sensing.reading_constants import ReadingConstants
 
 
 class Guidance(LeafSystem):
     """Runs one of the pure guidance laws of aira_drake.guidance.photodiode_law at a fixed rate.
 
     The law's memory (phase, sweep logs, filters) and its latest command live in an
-    abstract state updated by a periodic unrestricted update; the outputs read it.
+    abstract state updated by a periodic unrestricted update; the outputs read it. The
+    tuning (GuidanceParams) is an abstract parameter; what the law flies with is fixed
+    here: the rig's roles, worked out once, and `reading`, the constants of the
+    readings (built from the same Opt101Params and AdcParams as the PhotodiodeArray).
 
     .. pydrake_system::
 
@@ -34,12 +42,14 @@ class Guidance(LeafSystem):
     (altimeter height above the surface below it, heading, velocity in H) is formed
     from it here.
     setpoint: (4,) [vx, vy, vz] m/s in the heading frame H and yaw rate rad/s.
-    tilt_command: (1,) rad. phase: (1,) index into aira_drake.guidance.photodiode_law.PHASES.
+    tilt_command: (1,) rad. phase: (1,) index into aira_drake.guidance.state.PHASES.
     """
 
-    def __init__(self, rig, params: guidance.GuidanceParams, rate_hz: float, scene):
+    def __init__(self, rig, params: GuidanceParams, rate_hz: float, scene,
+                 reading: ReadingConstants):
         super().__init__()
-        self._rig = rig
+        self._roles = rig_roles(rig)
+        self._reading = reading
         self._dt = 1.0 / rate_hz
         self._scene = scene
         self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
@@ -47,7 +57,7 @@ class Guidance(LeafSystem):
         self._readings_port = self.DeclareVectorInputPort("readings", n)
         self._tilt_port = self.DeclareVectorInputPort("servo_tilt", 1)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
-        initial_state = guidance.initial_guidance_state(rig, params)
+        initial_state = photodiode_law.initial_guidance_state(params, self._roles, reading)
         initial = _Memory(initial_state, _hold_command(initial_state.phase))
         self._memory_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
@@ -80,31 +90,31 @@ class Guidance(LeafSystem):
     def get_phase_output_port(self):
         return self._phase_port
 
-    def set_params(self, context, params: guidance.GuidanceParams) -> None:
+    def set_params(self, context, params: GuidanceParams) -> None:
         context.get_mutable_abstract_parameter(self._params_index).set_value(params)
         self.reset_memory(context)
 
     def reset_memory(self, context) -> None:
         params = context.get_abstract_parameter(self._params_index).get_value()
-        initial_state = guidance.initial_guidance_state(self._rig, params)
+        initial_state = photodiode_law.initial_guidance_state(params, self._roles,
+                                                              self._reading)
         context.get_mutable_abstract_state(self._memory_index).set_value(
             _Memory(initial_state, _hold_command(initial_state.phase)))
 
-    def estimate(self, drone_state) -> guidance.Estimate:
+    def estimate(self, drone_state) -> Estimate:
         """What the drone knows: altimeter height, heading, velocity in H."""
         x = np.asarray(drone_state)
         p_WB, v_WB = x[4:7], x[10:13]
         yaw = frames.yaw_from_quaternion_wxyz(x[0:4])
         R_WB = frames.rotation_from_quaternion_wxyz(x[0:4])
-        return guidance.Estimate(altitude_m=height_above_support_m(p_WB, self._scene),
-                                 yaw_rad=yaw, v_H=frames.heading_velocity(v_WB, yaw),
-                                 up_B=R_WB[2].copy())
+        return Estimate(altitude_m=height_above_support_m(p_WB, self._scene), yaw_rad=yaw,
+                        v_H=frames.heading_velocity(v_WB, yaw), up_B=R_WB[2].copy())
 
     def _update(self, context, state):
         params = context.get_abstract_parameter(self._params_index).get_value()
         memory = context.get_abstract_state(self._memory_index).get_value().state
-        new_memory, command = guidance.guidance_step(
-            self._rig, params, memory,
+        new_memory, command = photodiode_law.guidance_step(
+            params, self._roles, self._reading, memory,
             np.array(self._readings_port.Eval(context)),
             float(self._tilt_port.Eval(context)[0]),
             self.estimate(self._state_port.Eval(context)),
@@ -112,11 +122,11 @@ class Guidance(LeafSystem):
         state.get_mutable_abstract_state(self._memory_index).set_value(
             _Memory(new_memory, command))
 
-    def law_state(self, context) -> guidance.GuidanceState:
+    def law_state(self, context) -> GuidanceState:
         """The guidance law's memory (phase history, line-of-sight jumps, ...)."""
         return context.get_abstract_state(self._memory_index).get_value().state
 
-    def _command(self, context) -> guidance.Command:
+    def _command(self, context) -> Command:
         return context.get_abstract_state(self._memory_index).get_value().command
 
     def _calc_setpoint(self, context, output):
@@ -128,7 +138,7 @@ class Guidance(LeafSystem):
         output.SetFromVector([self._command(context).tilt_rad])
 
     def _calc_phase(self, context, output):
-        output.SetFromVector([guidance.PHASES.index(self._command(context).phase)])
+        output.SetFromVector([PHASES.index(self._command(context).phase)])
 
 
 class _Memory:
@@ -136,8 +146,8 @@ class _Memory:
 
     Drake copies abstract state (deepcopy for Python values) whenever it clones a
     context or prepares an update. guidance_step never mutates its input state or the
-    commands it returned (tests/test_guidance.py checks this), so a copy may share them:
-    copying costs nothing instead of a deep copy of every array at every update.
+    commands it returned (tests/core/test_guidance.py checks this), so a copy may share
+    them: copying costs nothing instead of a deep copy of every array at every update.
     """
 
     __slots__ = ("state", "command")
@@ -153,6 +163,6 @@ class _Memory:
         return _Memory(self.state, self.command)
 
 
-def _hold_command(phase: str) -> guidance.Command:
+def _hold_command(phase: str) -> Command:
     """Hover in place, photodiode side-facing, before the first guidance update."""
-    return guidance.Command(v_H=np.zeros(3), yaw_rate_rad_s=0.0, tilt_rad=0.0, phase=phase)
+    return Command(v_H=np.zeros(3), yaw_rate_rad_s=0.0, tilt_rad=0.0, phase=phase)

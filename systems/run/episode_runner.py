@@ -12,7 +12,7 @@ from pydrake.systems.framework import EventStatus
 from aira_drake.evaluation import episode
 from aira_drake import faults
 from aira_drake import frames
-from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.guidance.state import PHASES
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scenario import Scenario, load_scenario_scene, resolved_start
@@ -193,7 +193,7 @@ class _EpisodeMonitor:
 
 def phase_names(guide) -> tuple:
     """The names the guidance system's phase port indexes (the camera law has its own)."""
-    return getattr(guide, "phase_names", guidance.PHASES)
+    return getattr(guide, "phase_names", PHASES)
 
 
 def episode_logs(diagram, context) -> dict:

@@ -7,11 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from aira_drake.guidance import photodiode_law as guidance
-from aira_drake.guidance import rigs
-from aira_drake.guidance.photodiode_law import Estimate, GuidanceParams
 from aira_drake.frames import wrap_angle
+from aira_drake.guidance import photodiode_law, rigs
+from aira_drake.guidance.descent import arpd_velocity_H
 from aira_drake.guidance.light_estimates import arpd_direction_H
+from aira_drake.guidance.params import AdvanceParams, GuidanceParams
+from aira_drake.guidance.roles import rig_roles
+from aira_drake.guidance.state import PHASES, Estimate, replaced
+from aira_drake.sensing.photodiode import AdcParams, Opt101Params
+from aira_drake.sensing.reading_constants import (SATURATION_MARGIN_V, ReadingConstants,
+                                                  reading_constants)
 
 # --- The analytic light field ------------------------------------------------------
 SOURCE_W = np.array([0.0, 0.0, 0.05])  # m, bulb 5 cm above the floor (scene default)
@@ -22,6 +27,9 @@ DARK_V = 7.5e-3  # V, OPT101 dark output (datasheet)
 NOISE_V = 0.3e-3  # V rms, OPT101 dark noise (datasheet)
 LSB_V = 125e-6  # V, ADC step
 SAT_V = 3.7  # V, OPT101 output swing at 5 V
+# What the law assumes of the readings: the harness's own sensor.
+READING = ReadingConstants(dark_v=DARK_V, noise_rms_v=NOISE_V, lsb_v=LSB_V,
+                           saturation_v=SAT_V - SATURATION_MARGIN_V)
 V_PER_W_M2 = 0.6 * 5.2e-6 * 1e6  # 0.6 A/W * 5.2 mm^2 * 1 MOhm
 # W/sr: a downward PD 1 m above the bulb reads 0.3 V: dark + V_PER_W_M2 * I0 (1 + K_ISO).
 I0_W_SR = (0.3 - DARK_V) / V_PER_W_M2 / (1.0 + K_ISO)
@@ -80,22 +88,23 @@ class Flight:
 def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=None,
         ambient_v=0.0):
     rig = rigs.make_rig(rig_name)
+    roles = rig_roles(rig)  # once, where the law is set up
     params = params or GuidanceParams()
     rng = np.random.default_rng(seed)
     p = np.array(start_W, float)
     v = np.zeros(3)
     yaw, tilt = float(yaw0), 0.0
-    state = guidance.initial_guidance_state(rig, params)
+    state = photodiode_law.initial_guidance_state(params, roles, READING)
     alpha = 1.0 - math.exp(-DT_S / VELOCITY_TAU_S)
     traj, step_phases, outcome = [], [], "timeout"
     for k in range(int(t_max_s / DT_S)):
         t = k * DT_S
         estimate = Estimate(altitude_m=p[2] - support_z(p), yaw_rad=wrap_angle(yaw),
                             v_H=rz(yaw).T @ v)
-        state, cmd = guidance.guidance_step(
-            rig, params, state, readings_v(rig, p, yaw, tilt, rng, power_scale, ambient_v),
-            tilt,
-            estimate, t, DT_S)
+        state, cmd = photodiode_law.guidance_step(
+            params, roles, READING, state,
+            readings_v(rig, p, yaw, tilt, rng, power_scale, ambient_v), tilt, estimate, t,
+            DT_S)
         if state.phase == "lost":  # the episode ends; the drone hovers where it is
             outcome = "lost"
             traj.append([p[0], p[1], p[2], yaw, tilt])
@@ -147,20 +156,24 @@ def test_arpd_direction_points_to_the_source_from_every_side():
 
 def test_arpd_velocity_is_proportional_then_capped():
     rig, params = rigs.make_rig("arpd6"), GuidanceParams()
+    floor = params.noise_floor_v(READING)
     p = np.array([m.p_BP[:2] for m in rig.mounts])
     level = 0.3
     # A field with grad ln E = -4 r/h^2, the drone 5 cm to -x of the light at h = 1 m:
     # the displacement estimate is 5 cm towards +x and v = gain * 5 cm.
     h = 1.0 - params.source_depth_m
     g_rel = np.array([4 * 0.05 / (h + params.source_depth_m) ** 2, 0.0])
-    v = DARK_V + level * (1 + p @ g_rel)
-    velocity = guidance.arpd_velocity_H(rig, params, v, h)
-    np.testing.assert_allclose(velocity, [params.arpd_gain * 0.05, 0.0], rtol=1e-9,
+    levels = level * (1 + p @ g_rel)  # V above dark
+    velocity = arpd_velocity_H(rig, params, levels, h, floor)
+    np.testing.assert_allclose(velocity, [params.centring.gain_1_s * 0.05, 0.0], rtol=1e-9,
                                atol=1e-12)
-    far = DARK_V + level * (1 + p @ (50 * g_rel))
-    assert np.linalg.norm(guidance.arpd_velocity_H(rig, params, far, h)) == pytest.approx(
-        params.arpd_speed_max_m_s)
-    assert np.all(guidance.arpd_velocity_H(rig, params, np.full(6, 0.3), h) == 0.0)
+    far = level * (1 + p @ (50 * g_rel))
+    assert np.linalg.norm(arpd_velocity_H(rig, params, far, h, floor)) == pytest.approx(
+        params.centring.speed_max_m_s)
+    assert np.all(arpd_velocity_H(rig, params, np.full(6, level), h, floor) == 0.0)
+    # Below the noise floor the array reads nothing: no velocity, however uneven.
+    assert np.all(arpd_velocity_H(rig, params, 0.5 * floor * (1 + p @ (50 * g_rel)), h,
+                                  floor) == 0.0)
 
 
 # --- The step function ------------------------------------------------------------------
@@ -168,16 +181,17 @@ def test_arpd_velocity_is_proportional_then_capped():
 
 def test_guidance_step_returns_a_new_state_and_leaves_its_inputs_alone():
     rig, params = rigs.make_rig("aira"), GuidanceParams()
+    roles = rig_roles(rig)
     rng = np.random.default_rng(1)
-    state = guidance.initial_guidance_state(rig, params)
+    state = photodiode_law.initial_guidance_state(params, roles, READING)
     p = np.array([2.0, 0.5, 1.1])
     for k in range(200):  # through the yaw sweep and into face_max
         before = copy.deepcopy(state)
         readings = readings_v(rig, p, 0.1 * k, 0.0, rng)
         readings_copy = readings.copy()
         estimate = Estimate(1.1, wrap_angle(0.1 * k), np.zeros(3))
-        new, cmd = guidance.guidance_step(rig, params, state, readings, 0.0, estimate,
-                                          k * DT_S, DT_S)
+        new, cmd = photodiode_law.guidance_step(params, roles, READING, state, readings,
+                                                0.0, estimate, k * DT_S, DT_S)
         assert new is not state
         for field in dataclasses.fields(state):
             a, b = getattr(state, field.name), getattr(before, field.name)
@@ -186,18 +200,48 @@ def test_guidance_step_returns_a_new_state_and_leaves_its_inputs_alone():
             else:
                 assert a == b or (a != a and b != b), field.name  # nan == nan here
         np.testing.assert_array_equal(readings, readings_copy)
-        assert cmd.phase in guidance.PHASES and cmd.v_H.shape == (3,)
+        assert cmd.phase in PHASES and cmd.v_H.shape == (3,)
         state = new
     assert "face_max" in [name for name, _ in state.history]
     with pytest.raises(ValueError, match="3 photodiodes"):
-        guidance.guidance_step(rig, params, state, np.zeros(2), 0.0, estimate, 9.0, DT_S)
+        photodiode_law.guidance_step(params, roles, READING, state, np.zeros(2), 0.0,
+                                     estimate, 9.0, DT_S)
 
 
 def test_unknown_law_is_rejected():
     rig = rigs.make_rig("arpd3")
     rig.law = "magic"
     with pytest.raises(ValueError, match="unknown law"):
-        guidance.initial_guidance_state(rig, GuidanceParams())
+        rig_roles(rig)
+    with pytest.raises(ValueError, match="no photodiode roles"):
+        rig_roles(rigs.make_rig("apriltag"))
+
+
+def test_roles_say_which_photodiode_does_what():
+    aira = rig_roles(rigs.make_rig("aira"))
+    assert (aira.law, aira.single, aira.down, aira.array, aira.motorized) == (
+        "aira", 0, (1, 2), (0, 1, 2), True)
+    assert aira.single_az_rad == 0.0  # the motorized PD at the front
+    arpd = rig_roles(rigs.make_rig("arpd6"))
+    assert (arpd.single, arpd.down, arpd.array) == (None, tuple(range(6)), tuple(range(6)))
+    spd = rig_roles(rigs.make_rig("spd"))
+    assert (spd.single, spd.down, spd.array, spd.motorized) == (0, (), (), False)
+    np.testing.assert_array_equal(aira.frames.normals_B(math.pi / 2),
+                                  rigs.photodiode_frames_B(aira.rig, math.pi / 2)[1])
+
+
+def test_reading_constants_are_derived_from_the_photodiode_and_the_adc():
+    # The defaults give, to the bit, the constants the law had typed in before.
+    defaults = reading_constants(Opt101Params(), AdcParams())
+    assert defaults == ReadingConstants(dark_v=7.5e-3, noise_rms_v=300e-6, lsb_v=125e-6,
+                                        saturation_v=3.6)
+    assert defaults.reading_noise_v == math.sqrt(300e-6**2 + 125e-6**2 / 12.0)
+    # A coarser ADC moves what the law counts as noise; a lower supply, saturation.
+    coarse = reading_constants(Opt101Params(supply_v=3.3), AdcParams(bits=12))
+    assert coarse.lsb_v == 16 * defaults.lsb_v
+    assert coarse.saturation_v == pytest.approx(3.3 - 1.3 - SATURATION_MARGIN_V)
+    params = GuidanceParams()
+    assert params.noise_floor_v(coarse) == 16 * params.noise_floor_v(defaults)
 
 
 # --- Whole flights in the harness ------------------------------------------------------
@@ -249,7 +293,7 @@ def test_aira_tilt_follows_the_best_tilt_during_the_advance():
 def test_aira_resweeps_after_overshooting_when_it_never_switches():
     # With the switch disabled the drone flies over the light; the falling intensity must
     # stop it and trigger a new sweep instead of flying on.
-    params = GuidanceParams(switch_ratio=1e9)
+    params = GuidanceParams(advance=AdvanceParams(switch_ratio=1e9))
     flight = fly("aira", [3.0, 0.0, 1.1], 2.0, seed=2, params=params, t_max_s=30.0)
     first_advance = flight.phases.index("advance")
     assert flight.phases[first_advance + 1] == "yaw_sweep"
@@ -278,8 +322,8 @@ def test_aira_ignores_a_dc_offset_on_every_pd():
 def test_far_beyond_range_ends_lost_in_place():
     flight = fly("aira", [40.0, 0.0, 1.1], 1.0, seed=3)
     assert flight.outcome == "lost"
-    # The first search and GuidanceParams.search_retries more, then lost.
-    retries = GuidanceParams().search_retries
+    # The first search and RecoveryParams.search_retries more, then lost.
+    retries = GuidanceParams().recovery.search_retries
     assert flight.phases == ["yaw_sweep", "tilt_sweep"] * (1 + retries) + ["lost"]
     assert np.hypot(flight.p_end_W[0] - 40.0, flight.p_end_W[1]) < 0.05
     assert flight.p_end_W[2] == pytest.approx(1.1, abs=0.05)
@@ -288,7 +332,7 @@ def test_far_beyond_range_ends_lost_in_place():
 @pytest.mark.parametrize("rig_name", ["aira", "mpd", "spd", "arpd3"])
 def test_source_off_ends_lost_without_moving(rig_name):
     # Up to 3 yaw turns per search (no contrast: an uncertain direction) and
-    # GuidanceParams.search_retries more searches before lost: about a minute.
+    # RecoveryParams.search_retries more searches before lost: about a minute.
     for seed in range(3):
         flight = fly(rig_name, [1.0, 0.5, 1.1], 0.5, seed, power_scale=0.0, t_max_s=90.0)
         assert flight.outcome == "lost", flight.phases
@@ -331,9 +375,27 @@ def test_a_faint_light_is_swept_again_and_flown_in_short_legs():
 
 def test_state_updates_copy_and_reject_unknown_fields():
     rig = rigs.make_rig("aira")
-    state = guidance.initial_guidance_state(rig, GuidanceParams())
-    moved = guidance._replace(state, substage=2)
+    state = photodiode_law.initial_guidance_state(GuidanceParams(), rig_roles(rig), READING)
+    moved = replaced(state, substage=2)
     assert moved.substage == 2 and state.substage == 0 and type(moved) is type(state)
     assert dataclasses.replace(state, substage=2) == moved
     with pytest.raises(TypeError, match="no field"):
-        guidance._replace(state, substge=2)
+        replaced(state, substge=2)
+
+
+def test_guidance_tuning_is_set_per_phase_group_from_scenario_yaml(tmp_path):
+    from aira_drake.scenario import load_scenario
+    from aira_drake.scene.schema import SceneError
+
+    f = tmp_path / "tuned.yaml"
+    f.write_text("guidance: {noise_floor_lsb: 4.0, advance: {switch_ratio: 0.9},\n"
+                 "           recovery: {search_retries: 1}}\n")
+    tuned = load_scenario(f).guidance
+    assert tuned.noise_floor_lsb == 4.0 and tuned.advance.switch_ratio == 0.9
+    assert tuned.recovery.search_retries == 1
+    assert tuned.advance.cruise_speed_m_s == GuidanceParams().advance.cruise_speed_m_s
+    # The flat keys of before, and the sensor's constants, are no tuning any more.
+    for old_key in ("switch_ratio: 0.9", "dark_v: 0.0075"):
+        f.write_text(f"guidance: {{{old_key}}}\n")
+        with pytest.raises(SceneError, match="guidance." + old_key.split(":")[0]):
+            load_scenario(f)

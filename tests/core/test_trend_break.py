@@ -11,14 +11,17 @@ import math
 import numpy as np
 import pytest
 
+from aira_drake.guidance.trend_break import (TrendBreakParams, TrendBreakState,
+                                             detect_trend_breaks, trend_break_step,
+                                             validate_params)
 from aira_drake.sensing import photodiode
-from aira_drake.guidance.trend_break import (TrendBreakParams, TrendBreakState, detect_trend_breaks,
-                                    trend_break_step, validate_params)
+from aira_drake.sensing.reading_constants import reading_constants
 
 DT_S = 0.04  # s, 25 Hz guidance rate
 PD = photodiode.Opt101Params()
 ADC = photodiode.AdcParams()
 SATURATION_V = photodiode.saturation_voltage(PD)  # 3.7 V
+READING = reading_constants(PD, ADC)  # what the detector assumes of these readings
 
 
 def readings_v(signal_v, seed: int) -> np.ndarray:
@@ -59,7 +62,7 @@ def jump_trace(factor: float, pre_level_v: float, seed: int, *, split: bool = Fa
 def test_fires_once_within_a_few_samples_of_a_step(factor, split):
     for seed in range(4):
         t, r, t_jump = jump_trace(factor, 5e-3, seed, split=split)
-        breaks = detect_trend_breaks(t, r)
+        breaks = detect_trend_breaks(t, r, READING)
         assert len(breaks) == 1, (seed, breaks)
         b = breaks[0]
         # One sample after a clean step, two after a split one (plus the fraction).
@@ -76,7 +79,7 @@ def test_a_strong_step_into_saturation_is_found():
     # 0.3 V x 30 would be 9 V: the reading clips at 3.7 V and the step is still found.
     t, r, t_jump = jump_trace(30.0, 0.3, seed=0)
     assert r.max() == pytest.approx(SATURATION_V, abs=ADC.full_scale_v / 2**15)
-    (b,) = detect_trend_breaks(t, r)
+    (b,) = detect_trend_breaks(t, r, READING)
     assert t_jump < b.t_detect_s <= t_jump + 2 * DT_S
     assert 8.0 < b.ratio < 13.0  # 3.7 V over the ~0.31 V trend: clipped, a lower bound
 
@@ -90,7 +93,7 @@ def test_never_fires_on_line_of_sight_approaches(v_at_1m):
         for seed in range(3):
             t, d = approach(speed)
             r = readings_v(v_at_1m / d**2, seed)
-            assert detect_trend_breaks(t, r) == [], (speed, seed)
+            assert detect_trend_breaks(t, r, READING) == [], (speed, seed)
     if v_at_1m >= 2.0:
         assert r[-1] == pytest.approx(SATURATION_V, abs=1e-3)  # the test reached it
 
@@ -98,7 +101,7 @@ def test_never_fires_on_line_of_sight_approaches(v_at_1m):
 def test_never_fires_on_noise_alone():
     t = np.arange(0.0, 120.0, DT_S)
     for seed in range(5):
-        assert detect_trend_breaks(t, readings_v(np.zeros_like(t), seed)) == []
+        assert detect_trend_breaks(t, readings_v(np.zeros_like(t), seed), READING) == []
 
 
 @pytest.mark.parametrize("contrast", [10.0, 30.0, 100.0])
@@ -109,35 +112,36 @@ def test_never_fires_on_a_yaw_sweep_like_sinusoid(contrast, background_v):
     for omega in (0.5 * math.pi, 0.25 * math.pi):
         signal = background_v * (1.0 + (contrast - 1.0) * 0.5 * (1.0 + np.cos(omega * t)))
         for seed in range(2):
-            assert detect_trend_breaks(t, readings_v(signal, seed)) == [], (omega, seed)
+            found = detect_trend_breaks(t, readings_v(signal, seed), READING)
+            assert found == [], (omega, seed)
 
 
 def test_a_single_sample_spike_is_not_a_break():
     t, d = approach(0.5, d0_m=8.0)
     signal = 5e-3 * (5.0 / d) ** 2
     signal[150] *= 10.0  # one glitch (e.g. the altimeter's IR pulse), then back
-    assert detect_trend_breaks(t, readings_v(signal, 0)) == []
+    assert detect_trend_breaks(t, readings_v(signal, 0), READING) == []
     # Two samples high look like a step at the second one; three confirming samples
     # (one more sample of delay) reject that burst too.
     signal[151] *= 10.0
-    assert len(detect_trend_breaks(t, readings_v(signal, 0))) == 1
+    assert len(detect_trend_breaks(t, readings_v(signal, 0), READING)) == 1
     three = TrendBreakParams(confirm_samples=3)
-    assert detect_trend_breaks(t, readings_v(signal, 0), three) == []
+    assert detect_trend_breaks(t, readings_v(signal, 0), READING, three) == []
 
 
 def test_steps_below_the_relative_or_the_noise_threshold_are_ignored():
     # A x1.6 step on a strong signal: hundreds of sigma, but below min_ratio = 2.
     t, r, _ = jump_trace(1.6, 0.1, seed=0)
-    assert detect_trend_breaks(t, r) == []
+    assert detect_trend_breaks(t, r, READING) == []
     # ... and found once min_ratio allows it (the relative test was what held it back).
-    assert len(detect_trend_breaks(t, r, TrendBreakParams(min_ratio=1.3))) == 1
+    assert len(detect_trend_breaks(t, r, READING, TrendBreakParams(min_ratio=1.3))) == 1
     # A x3 step from 1 mV above dark: 3 mV passes min_ratio, but ln 3 = 1.1 is less than
     # 4 sigma (the 0.3 mV noise is 0.3 in log units at 1 mV) ...
     for seed in range(3):
         t, r, _ = jump_trace(3.0, 1e-3, seed=seed)
-        assert detect_trend_breaks(t, r) == []
+        assert detect_trend_breaks(t, r, READING) == []
         # ... and it is the sigma test that holds it back.
-        assert len(detect_trend_breaks(t, r, TrendBreakParams(k_sigma=1.0))) >= 1
+        assert len(detect_trend_breaks(t, r, READING, TrendBreakParams(k_sigma=1.0))) >= 1
 
 
 def test_hold_off_allows_one_break_per_step():
@@ -147,7 +151,7 @@ def test_hold_off_allows_one_break_per_step():
         gain = np.ones_like(t)
         gain[t >= 6.0] *= 4.0
         gain[t >= 6.0 + gap_s] *= 4.0
-        breaks = detect_trend_breaks(t, readings_v(base * gain, 1))
+        breaks = detect_trend_breaks(t, readings_v(base * gain, 1), READING)
         assert len(breaks) == expected, (gap_s, breaks)
         if expected == 2:
             assert breaks[1].t_detect_s - breaks[0].t_detect_s == pytest.approx(gap_s, abs=0.1)
@@ -157,12 +161,12 @@ def test_step_is_pure_and_a_gap_restarts_the_window():
     params = TrendBreakParams()
     state = TrendBreakState()
     for k in range(20):
-        state, _ = trend_break_step(state, k * DT_S, 0.05, params)
+        state, _ = trend_break_step(state, k * DT_S, 0.05, READING, params)
     keep = params.fit_samples + 1 + params.confirm_samples
     assert len(state.times_s) == keep
-    assert state.log_signal[-1] == pytest.approx(math.log(0.05 - params.dark_v))
+    assert state.log_signal[-1] == pytest.approx(math.log(0.05 - READING.dark_v))
     before = state
-    after, hit = trend_break_step(state, 19 * DT_S + 1.0, 0.5, params)  # 1 s gap
+    after, hit = trend_break_step(state, 19 * DT_S + 1.0, 0.5, READING, params)  # 1 s gap
     assert hit is None and after.times_s == (19 * DT_S + 1.0,)
     assert before.times_s[-1] == pytest.approx(19 * DT_S)  # the old state is untouched
     with pytest.raises(dataclasses.FrozenInstanceError):

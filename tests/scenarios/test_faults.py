@@ -10,11 +10,15 @@ import pytest
 
 from aira_drake.evaluation import episode
 from aira_drake.guidance import fault_detection
-from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.guidance import photodiode_law
 from aira_drake.guidance import rigs
 from aira_drake import faults as F
 from aira_drake.vehicle.disturbances import Gust
-from aira_drake.guidance.photodiode_law import Estimate, GuidanceParams
+from aira_drake.guidance.params import GuidanceParams
+from aira_drake.guidance.roles import rig_roles
+from aira_drake.guidance.state import Estimate
+from aira_drake.sensing.photodiode import AdcParams, Opt101Params
+from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.scene.schema import SceneError, Station
 from systems.guidance.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate
@@ -163,15 +167,17 @@ def test_detectors():
 def _run_law(rig_name, readings_fn, seconds, tilt_fn=lambda t, cmd: cmd):
     """Steps the law on synthetic readings (drone 1 m up, turning as commanded, not
     moving); phases per step."""
-    rig = rigs.make_rig(rig_name)
+    roles = rig_roles(rigs.make_rig(rig_name))
+    reading = reading_constants(Opt101Params(), AdcParams())
     params = GuidanceParams()
-    state = guidance.initial_guidance_state(rig, params)
+    state = photodiode_law.initial_guidance_state(params, roles, reading)
     dt, tilt, yaw, phases = 0.04, 0.0, 0.0, []
     for k in range(int(seconds / dt)):
         t = k * dt
         est = Estimate(altitude_m=1.0, yaw_rad=math.remainder(yaw, 2 * math.pi),
                        v_H=np.zeros(3))
-        state, cmd = guidance.guidance_step(rig, params, state, readings_fn(t), tilt, est, t, dt)
+        state, cmd = photodiode_law.guidance_step(params, roles, reading, state,
+                                                  readings_fn(t), tilt, est, t, dt)
         tilt = tilt_fn(t, cmd.tilt_rad)
         yaw += cmd.yaw_rate_rad_s * dt
         phases.append(state.phase)
@@ -208,7 +214,8 @@ def test_law_aborts_when_the_servo_never_follows():
     assert "hold" in phases and state.phase == "aborted"
     t_hold = state.holds[0][0]
     abort_t = [t for p, t in state.history if p == "aborted"][0]
-    assert abort_t - t_hold == pytest.approx(GuidanceParams().sensor_fault_timeout_s, abs=0.05)
+    timeout_s = GuidanceParams().recovery.sensor_fault_timeout_s
+    assert abort_t - t_hold == pytest.approx(timeout_s, abs=0.05)
     assert state.abort_reason == "servo not following its command"
 
 
@@ -264,7 +271,7 @@ def test_bulb_off_for_a_while_recovers_by_searching_again():
 def test_bulb_off_for_good_ends_lost_after_every_retry():
     r = fly([F.BulbOff(start_s=1.5)])
     assert r.outcome == "lost", r.summary_line()
-    assert len(r.retries_s) == GuidanceParams().search_retries
+    assert len(r.retries_s) == GuidanceParams().recovery.search_retries
     assert np.linalg.norm(np.subtract(r.final_position_m[:2], [0.5, 0.0])) < 0.5
     assert_recovered_or_honest(r)
 
@@ -293,8 +300,8 @@ def test_a_dead_photodiode_in_the_array_aborts():
     r = fly([F.PhotodiodeDead(start_s=1.0, index=1)])
     assert r.outcome == "aborted", r.summary_line()
     assert r.holds and "photodiode 1" in r.holds[0][1] and r.holds[0][0] > 1.0
-    assert r.sim_time_s == pytest.approx(r.holds[0][0] + GuidanceParams().sensor_fault_timeout_s,
-                                         abs=0.1)
+    timeout_s = GuidanceParams().recovery.sensor_fault_timeout_s
+    assert r.sim_time_s == pytest.approx(r.holds[0][0] + timeout_s, abs=0.1)
     assert_recovered_or_honest(r)
 
 

@@ -29,7 +29,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.guidance import state as guidance_state
 from aira_drake.scenario import Scenario
 from aira_drake.scene.schema import Emitter, Scene, Station
 from systems.plant import scene_plant
@@ -265,8 +265,8 @@ def test_real_episode_replay_draws_the_scene_and_frames_the_flight(tmp_path):
 
     # The head-up display rides on the drone: in the upper half of the view at its start
     # height (the "arpd" colour), next to the pad after landing ("landed").
-    arpd = PHASE_PALETTE[guidance.PHASES.index("arpd")]
-    landed = PHASE_PALETTE[guidance.PHASES.index("landed")]
+    arpd = PHASE_PALETTE[guidance_state.PHASES.index("arpd")]
+    landed = PHASE_PALETTE[guidance_state.PHASES.index("landed")]
     rows_mid = np.nonzero(hue_mask(images["mid"], arpd, 8.0))[0]
     rows_end = np.nonzero(hue_mask(images["end"], landed, 8.0))[0]
     assert len(rows_mid) > 200 and len(rows_end) > 200, (len(rows_mid), len(rows_end))

@@ -7,9 +7,11 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from aira_drake.light import emitters
-from aira_drake.guidance import photodiode_law as guidance
+from aira_drake.guidance.params import GuidanceParams
+from aira_drake.guidance.state import PHASES
 from aira_drake.sensing import photodiode
 from aira_drake.guidance import rigs
+from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.schema import Emitter, Lambertian, Room, Scene
 from systems.light.bulb import Bulb
@@ -76,14 +78,15 @@ def test_photodiode_array_samples_quantised_volts():
 def test_guidance_system_outputs_a_command_and_a_phase():
     scene = simple_scene()
     rig = rigs.make_rig("aira")
-    system = Guidance(rig, guidance.GuidanceParams(), 25.0, scene)
+    reading = reading_constants(photodiode.Opt101Params(), photodiode.AdcParams())
+    system = Guidance(rig, GuidanceParams(), 25.0, scene, reading)
     context = system.CreateDefaultContext()
     system.get_readings_input_port().FixValue(context, np.full(3, 0.05))
     system.get_tilt_input_port().FixValue(context, [0.0])
     system.get_drone_state_input_port().FixValue(context, hovering_state([2.0, 0.0, 1.1]))
     assert system.get_setpoint_output_port().Eval(context).shape == (4,)
     phase0 = system.get_phase_output_port().Eval(context)[0]
-    assert guidance.PHASES[int(phase0)] == "yaw_sweep"  # AIRA starts by sweeping yaw
+    assert PHASES[int(phase0)] == "yaw_sweep"  # AIRA starts by sweeping yaw
     Simulator(system, context).AdvanceTo(1.0)
     setpoint = system.get_setpoint_output_port().Eval(context)
     assert np.all(np.isfinite(setpoint))

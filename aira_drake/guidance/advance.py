@@ -1,0 +1,112 @@
+"""advance: fly towards the light at constant altitude on the single PD, raising its
+tilt with the growth of the intensity (light_estimates.tilt_rate_rad_s).
+
+The advance ends, for a new yaw sweep, when the intensity stops growing (overshoot,
+heading error), when the light dims to nothing, after the leg's length (SPD, MPD; AIRA
+on an uncertain heading) or AdvanceParams.max_duration_s, and on a line-of-sight jump
+(aira_drake.guidance.trend_break). AIRA leaves for ``arpd`` when the downward PDs
+catch up with the motorized one.
+"""
+
+import math
+
+import numpy as np
+
+from aira_drake.guidance.commands import clip, command
+from aira_drake.guidance.light_estimates import (best_tilt_from_ratio, tilt_rate_rad_s,
+                                                 window_slope)
+from aira_drake.guidance.roles import backgrounds_v, single_and_down_levels
+from aira_drake.guidance.state import (DOWNWARD_TILT_RAD, condition_start_s, entered,
+                                       held_for, replaced)
+from aira_drake.guidance.trend_break import trend_break_step
+
+
+def step_advance(params, roles, reading, s, obs):
+    advance = params.advance
+    t, dt = obs.t, obs.dt
+    keep = s.window_t > t - advance.slope_window_s
+    window_t = np.append(s.window_t[keep], t)
+    background = backgrounds_v(roles, s, obs)
+    window_v = np.append(s.window_v[keep], obs.v[roles.single] - background[roles.single])
+    slope, mean = window_slope(window_t, window_v)
+    floor = params.noise_floor_v(reading)
+    tilt_cmd = s.tilt_cmd_rad
+    if roles.motorized:
+        rate = _tilt_tracking_rate(params, roles, reading, s, obs,
+                                   slope / mean if mean >= floor else 0.0, background)
+        tilt_cmd = clip(tilt_cmd + rate * dt, 0.0, DOWNWARD_TILT_RAD)
+    full = t - s.phase_t0_s >= advance.slope_window_s
+    peak = max(s.peak_level_v, mean) if full else s.peak_level_v
+    drop = max(advance.stall_drop_fraction * peak,
+               advance.stall_sigma * reading.noise_rms_v / math.sqrt(window_v.size))
+    s = replaced(
+        s, window_t=window_t, window_v=window_v, tilt_cmd_rad=tilt_cmd, peak_level_v=peak,
+        leg_travel_m=s.leg_travel_m + float(np.linalg.norm(obs.est.v_H[:2])) * dt,
+        stall_since_s=condition_start_s(s.stall_since_s, full and mean < peak - drop, t),
+        switch_since_s=condition_start_s(
+            s.switch_since_s, _switch_to_array(params, roles, reading, s, background), t),
+        dim_since_s=condition_start_s(s.dim_since_s, full and mean < floor, t))
+    if advance.detect_los_jump and roles.law in ("aira", "mpd"):
+        trend, jump = trend_break_step(s.trend, t, float(obs.v[roles.single]), reading)
+        s = replaced(s, trend=trend)
+        if jump is not None:
+            nxt = entered(s, "yaw_sweep", t, tilt_cmd_rad=params.yaw_search.sweep_tilt_rad,
+                          los_jumps=s.los_jumps + (t,))
+            return nxt, command(params, nxt, obs)
+    nxt = _advance_transition(params, roles, s, obs)
+    if nxt is not None:
+        return nxt, command(params, nxt, obs)
+    speed = advance.cruise_speed_m_s
+    if math.isfinite(s.leg_goal_m):
+        speed = min(speed, max(params.single_pd.approach_gain_1_s
+                               * (s.leg_goal_m - s.leg_travel_m), 0.05))
+    c, sn = math.cos(roles.single_az_rad), math.sin(roles.single_az_rad)
+    return s, command(params, s, obs, v_xy=(speed * c, speed * sn))
+
+
+def _switch_to_array(params, roles, reading, s, background_v) -> bool:
+    """AIRA: the downward PDs read at least switch_ratio times the motorized one."""
+    if roles.law != "aira":
+        return False
+    single, down = single_and_down_levels(roles, s, background_v)
+    return (down >= params.noise_floor_v(reading)
+            and down >= params.advance.switch_ratio * single)
+
+
+def _tilt_tracking_rate(params, roles, reading, s, obs, dlnE_dt: float,
+                        background_v) -> float:
+    """rad/s: the paper's feed-forward, tilt raised with the growth of the intensity,
+    plus (AIRA) a pull towards the best tilt seen by the downward PDs.
+
+    The feed-forward alone keeps sin(tilt) / sin(best tilt) constant (it integrates to
+    sin(tilt) ~ E^(1/n)), so an error of the tilt sweep, large when the light is far and
+    faint, never decays; the downward PDs rise above the noise within a few metres and
+    then fix it.
+    """
+    advance = params.advance
+    rate = tilt_rate_rad_s(max(s.tilt_cmd_rad, advance.min_track_tilt_rad), dlnE_dt,
+                           advance.irradiance_distance_exponent)
+    if roles.down:
+        single, down = single_and_down_levels(roles, s, background_v)
+        floor = params.noise_floor_v(reading)
+        if down >= floor and single >= floor:
+            best = best_tilt_from_ratio(down / single, obs.tilt)
+            weight = down**2 / (down**2 + advance.ratio_half_weight_v**2)
+            rate += weight * advance.tilt_correction_gain_1_s * (best - obs.tilt)
+    limit = params.tilt_sweep.sweep_rate_rad_s
+    return clip(rate, -limit, limit)
+
+
+def _advance_transition(params, roles, s, obs):
+    """The next phase when the advance ends, else None."""
+    advance = params.advance
+    t = obs.t
+    if held_for(s.switch_since_s, t, advance.switch_hold_s):
+        return entered(s, "arpd", t, yaw_target_rad=obs.est.yaw_rad,
+                       tilt_cmd_rad=DOWNWARD_TILT_RAD)
+    if (held_for(s.stall_since_s, t, advance.stall_time_s)
+            or s.leg_travel_m >= s.leg_goal_m
+            or t - s.phase_t0_s >= advance.max_duration_s
+            or held_for(s.dim_since_s, t, params.recovery.lost_after_s)):
+        return entered(s, "yaw_sweep", t, tilt_cmd_rad=params.yaw_search.sweep_tilt_rad)
+    return None

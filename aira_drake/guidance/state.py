@@ -1,0 +1,175 @@
+"""What the photodiode law reads, remembers and how it moves between phases.
+
+GuidanceState is plain data, never mutated: every change makes a new state
+(``replaced``), and entering a phase (``entered``) clears the memory that belongs to
+the phase left. Observation is one step's inputs; Estimate what the drone knows of
+itself. The phases themselves are described in aira_drake/guidance/photodiode_law.py.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from aira_drake.frames import wrap_angle
+from aira_drake.guidance.params import GuidanceParams
+from aira_drake.guidance.trend_break import TrendBreakState
+
+PHASES: tuple[str, ...] = ("yaw_sweep", "face_max", "tilt_sweep", "advance", "arpd",
+                           "descend", "landed", "lost", "hold", "aborted")
+TERMINAL_PHASES: tuple[str, ...] = ("landed", "lost", "aborted")
+
+# rad, servo tilt facing straight down; 0 faces sideways (aira_drake.guidance.rigs).
+DOWNWARD_TILT_RAD = 0.5 * math.pi
+
+
+@dataclasses.dataclass
+class Estimate:
+    """What the drone knows about itself (IMU, optical flow, altimeter)."""
+
+    altitude_m: float  # m, CoM above the surface below it (altimeter)
+    yaw_rad: float  # rad, heading of x_B about world z
+    v_H: np.ndarray  # (3,) m/s, velocity in H
+    # The world's up direction in B (IMU attitude): what a PD facing n_B sees of a sky
+    # brighter than the ground goes with n_B . up_B
+    # (YawSearchParams.ambient_contrast_ratio).
+    up_B: np.ndarray = dataclasses.field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+
+
+@dataclasses.dataclass(frozen=True)
+class Observation:
+    """One step's inputs."""
+
+    v: np.ndarray  # (N,) V raw readings
+    tilt: float  # rad, measured servo tilt
+    est: Estimate
+    t: float  # s
+    dt: float  # s
+
+
+@dataclasses.dataclass
+class GuidanceState:
+    """Everything the law remembers; plain data, deep-copyable, never mutated."""
+
+    # --- Phase bookkeeping -----------------------------------------------------------
+    phase: str
+    phase_t0_s: float = math.nan  # s, when the phase was entered
+    history: tuple = ()  # ((phase, t_enter_s), ...)
+    substage: int = 0  # within a sweep: 0 servo moving to the start, 1 sweeping, 2 (tilt) to max
+    # --- Every phase: the held altitude and heading, filters, servo ---------------
+    altitude_ref_m: float = math.nan  # m, altitude held outside the descent
+    filtered_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, EMA
+    yaw_prev_rad: float = math.nan  # rad, last yaw estimate
+    yaw_unwrapped_rad: float = math.nan  # rad, yaw without 2 pi jumps
+    yaw_target_rad: float = math.nan  # rad, heading to hold
+    tilt_cmd_rad: float = 0.0  # rad, servo command
+    last_tilt_cmd_rad: float = math.nan  # rad, the servo command of the previous step
+    # V, reading without the light's direct path (dark + ambient + diffuse), the zero of
+    # every level and ratio; from the back half of side-facing yaw sweeps, else dark_v.
+    background_v: float = math.nan
+    # --- Sweeps (yaw_search, tilt_sweep) ----------------------------------------------
+    sweep_start_rad: float = math.nan  # rad, unwrapped yaw where the yaw sweep started
+    sweep_x_rad: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # az / tilt
+    sweep_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, readings
+    sweep_turns: int = 0  # full turns in this yaw sweep so far
+    # m, longest advance the last yaw sweep's heading error allows (see
+    # YawSearchParams.assumed_side_clearance_m); kept across face_max and tilt_sweep.
+    heading_leg_m: float = math.inf
+    # Ambient-dominated readings (YawSearchParams.ambient_contrast_ratio): the tilt
+    # sweep facing away from the light logs (away_tilt_rad, away_up, away_v), the
+    # motorized PD's normal . up and reading, and fits the daylight model
+    # v = a + b (n . up) (ambient_ab_v: uniform sky over a uniform ground seen by a
+    # cosine PD), the zero of every level from then on, whatever the PD's tilt and the
+    # drone's attitude.
+    ambient_mode: bool = False
+    away_tilt_rad: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    away_up: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    away_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V
+    ambient_ab_v: tuple = ()  # (a, b) V
+    best_tilt_rad: float = math.nan  # rad, from the last tilt sweep
+    # The tilt sweep checks for light under the drone after a yaw sweep without contrast.
+    overhead_probe: bool = False
+    range_est_m: float = math.nan  # m, single-PD range estimate
+    # --- advance ------------------------------------------------------------------
+    leg_goal_m: float = math.inf  # m, distance to fly in this advance leg
+    leg_travel_m: float = 0.0  # m, flown in this leg
+    window_t: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # s
+    window_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V above dark
+    peak_level_v: float = 0.0  # V, highest window mean in this leg
+    trend: TrendBreakState = TrendBreakState()  # the jump detector, reset per phase
+    los_jumps: tuple = ()  # s, times at which a line-of-sight jump stopped an advance
+    # --- Timers (s, when a condition started to hold; nan when it does not) ---------
+    stall_since_s: float = math.nan
+    switch_since_s: float = math.nan
+    equal_since_s: float = math.nan
+    dim_since_s: float = math.nan
+    # --- arpd and descend -------------------------------------------------------------
+    # m/s in H, integral of the ArPD centring command (CentringParams.integral_*)
+    centring_integral_m_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
+    # --- Recovery: searches started over (retries), and every hold as (t, reason) ---
+    retries: int = 0
+    retry_times: tuple = ()  # s
+    holds: tuple = ()  # ((t_s, reason), ...)
+    abort_reason: str = ""
+    # The stuck-reading detector (fault_detection.track_words): each PD's reading when it
+    # last changed by half an ADC step or more, and when.
+    word_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V
+    word_since_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # s
+    servo_lag_since_s: float = math.nan  # s, timer: the servo away from its command
+
+
+def replaced(state: GuidanceState, **changes) -> GuidanceState:
+    """dataclasses.replace for the state without re-running __init__ over its ~45 fields
+    (~50 us a call, several calls a step at 25 Hz): a shallow copy with the changes.
+    The state is never mutated, so sharing the unchanged fields is safe."""
+    unknown = changes.keys() - state.__dict__.keys()
+    if unknown:
+        raise TypeError(f"GuidanceState has no field(s) {sorted(unknown)}")
+    new = object.__new__(GuidanceState)
+    new.__dict__ = {**state.__dict__, **changes}
+    return new
+
+
+def entered(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceState:
+    """The state at the start of `phase`: phase-local memory cleared."""
+    assert phase in PHASES, phase
+    cleared = dict(
+        substage=0, sweep_x_rad=np.zeros(0), sweep_v=np.zeros(0), sweep_start_rad=math.nan,
+        sweep_turns=0,
+        leg_goal_m=math.inf, leg_travel_m=0.0, window_t=np.zeros(0), window_v=np.zeros(0),
+        peak_level_v=0.0,
+        stall_since_s=math.nan, switch_since_s=math.nan, equal_since_s=math.nan,
+        dim_since_s=math.nan, overhead_probe=False, trend=TrendBreakState())
+    if phase == "arpd" and state.phase == "advance":  # a new approach: a fresh integral
+        cleared["centring_integral_m_s"] = np.zeros(2)
+    cleared.update(changes)
+    return replaced(state, phase=phase, phase_t0_s=t,
+                    history=state.history + ((phase, t),), **cleared)
+
+
+def condition_start_s(since_s: float, condition: bool, t: float) -> float:
+    """s, start time of a condition that holds now; nan when it does not."""
+    if not condition:
+        return math.nan
+    return t if math.isnan(since_s) else since_s
+
+
+def held_for(since_s: float, t: float, duration_s: float) -> bool:
+    """Whether a condition started at since_s (condition_start_s) has held duration_s."""
+    return not math.isnan(since_s) and t - since_s >= duration_s - 1e-9
+
+
+def observed(state: GuidanceState, params: GuidanceParams, obs: Observation) -> GuidanceState:
+    """Updates what every phase needs: filters, unwrapped yaw, first-step memory."""
+    if math.isnan(state.altitude_ref_m):
+        return replaced(
+            state, phase_t0_s=obs.t, history=((state.phase, obs.t),),
+            altitude_ref_m=obs.est.altitude_m, filtered_v=obs.v.copy(),
+            yaw_prev_rad=obs.est.yaw_rad, yaw_unwrapped_rad=obs.est.yaw_rad,
+            yaw_target_rad=obs.est.yaw_rad)
+    alpha = 1.0 - math.exp(-obs.dt / params.reading_filter_tau_s)
+    return replaced(
+        state, filtered_v=state.filtered_v + alpha * (obs.v - state.filtered_v),
+        yaw_prev_rad=obs.est.yaw_rad,
+        yaw_unwrapped_rad=state.yaw_unwrapped_rad
+        + wrap_angle(obs.est.yaw_rad - state.yaw_prev_rad))

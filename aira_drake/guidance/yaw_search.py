@@ -1,0 +1,118 @@
+"""yaw_sweep and face_max: find the light's azimuth, turn to it, and (SPD) start a leg.
+
+The yaw sweep is a virtual ArPD ("the drone can create a virtual array by turning"):
+the first harmonic of the reading against the PD's azimuth points to the light for any
+lobe symmetric about it (light_estimates.fit_yaw_sweep). The sweep keeps turning while
+the fitted direction is uncertain (a faint light), and its heading error bounds the
+next advance's length.
+"""
+
+import math
+
+import numpy as np
+
+from aira_drake.frames import wrap_angle
+from aira_drake.guidance.commands import command
+from aira_drake.guidance.light_estimates import (fit_yaw_sweep, sweep_background_v,
+                                                 sweep_direction_error_rad)
+from aira_drake.guidance.recovery import lost_or_retry
+from aira_drake.guidance.state import entered, replaced
+
+
+def height_above_light_m(params, obs) -> float:
+    """m, the drone above the light (the altimeter's height plus the source depth)."""
+    return max(obs.est.altitude_m + params.source_depth_m, 1e-3)
+
+
+def step_yaw_sweep(params, roles, reading, s, obs):
+    search = params.yaw_search
+    if s.substage == 0:
+        if roles.motorized and (abs(obs.tilt - search.sweep_tilt_rad)
+                                > params.hold.tilt_tolerance_rad):
+            return s, command(params, s, obs, yaw_rate=0.0, tilt=search.sweep_tilt_rad)
+        s = replaced(s, substage=1, sweep_start_rad=s.yaw_unwrapped_rad)
+    s = replaced(
+        s, sweep_x_rad=np.append(s.sweep_x_rad, s.yaw_unwrapped_rad + roles.single_az_rad),
+        sweep_v=np.append(s.sweep_v, obs.v[roles.single]))
+    turns = int(abs(s.yaw_unwrapped_rad - s.sweep_start_rad) // (2.0 * math.pi))
+    if turns > s.sweep_turns:
+        s = replaced(s, sweep_turns=turns)
+        if turns >= search.max_turns or _sweep_direction_error_rad(params, reading, s) \
+                <= search.direction_tolerance_rad:
+            s = _after_yaw_sweep(params, roles, reading, s, obs)
+            return s, command(params, s, obs, yaw_rate=0.0)
+    return s, command(params, s, obs, yaw_rate=search.sweep_rate_rad_s,
+                      tilt=search.sweep_tilt_rad)
+
+
+def _sweep_direction_error_rad(params, reading, s) -> float:
+    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, params.yaw_search.sweep_bins)
+    return sweep_direction_error_rad(fit, s.sweep_v.size, reading.reading_noise_v)
+
+
+def _heading_leg_m(params, direction_error_rad: float) -> float:
+    """m, how far a heading this uncertain may be flown (assumed_side_clearance_m)."""
+    clearance = params.yaw_search.assumed_side_clearance_m
+    spread = 2.0 * direction_error_rad
+    if spread >= 0.5 * math.pi:
+        return clearance
+    return clearance / max(math.tan(spread), 1e-9)
+
+
+def _after_yaw_sweep(params, roles, reading, s, obs):
+    """face_max when the sweep shows direction. Otherwise the light may be under the
+    drone (a side-facing PD does not see it there): a motorized PD sweeps its tilt,
+    which ends in lost if that shows nothing either; the 45 deg SPD descends if it
+    reads light, else lost."""
+    search = params.yaw_search
+    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
+    floor = params.noise_floor_v(reading)
+    side_facing = roles.motorized and search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad
+    if side_facing:
+        background = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
+        s = replaced(s, background_v=max(background, reading.dark_v))
+    directional = 2.0 * fit.amplitude_v >= floor
+    if side_facing:
+        ambient = (s.background_v - reading.dark_v
+                   > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v)
+        s = replaced(s, ambient_mode=ambient, ambient_ab_v=())
+    s = replaced(s, heading_leg_m=_heading_leg_m(
+        params, _sweep_direction_error_rad(params, reading, s)) if directional else math.inf)
+    if directional:
+        level = max(fit.offset_v - reading.dark_v, floor)
+        return entered(s, "face_max", obs.t,
+                       yaw_target_rad=wrap_angle(fit.angle_rad - roles.single_az_rad),
+                       range_est_m=fit.amplitude_v / level * height_above_light_m(params, obs))
+    if roles.motorized:  # maybe the light is under the drone: the tilt sweep decides
+        return entered(s, "tilt_sweep", obs.t, yaw_target_rad=obs.est.yaw_rad,
+                       overhead_probe=True)
+    if fit.offset_v - reading.dark_v >= floor:  # SPD: bright, no direction: overhead
+        return entered(s, "descend", obs.t)
+    return lost_or_retry(params, roles, s, obs.t)
+
+
+def step_face_max(params, roles, reading, s, obs):
+    error = wrap_angle(s.yaw_target_rad - obs.est.yaw_rad)
+    if (abs(error) <= params.hold.heading_tolerance_rad
+            or obs.t - s.phase_t0_s >= params.hold.turn_timeout_s):
+        s = _after_face_max(params, roles, s, obs)
+        return s, command(params, s, obs)
+    return s, command(params, s, obs, tilt=params.yaw_search.sweep_tilt_rad)
+
+
+def _after_face_max(params, roles, s, obs):
+    """Motorized: sweep the tilt. SPD: a leg towards the light, or descend when the
+    sweep's relative contrast (= r/h for the 45 deg PD) says it is overhead."""
+    if roles.motorized:
+        return entered(s, "tilt_sweep", obs.t)
+    return single_pd_leg(params, s, obs)
+
+
+def single_pd_leg(params, s, obs):
+    """SPD and MPD: an advance of a fraction of the range estimate, or the descent
+    when the estimate says the light is below."""
+    legs = params.single_pd
+    if s.range_est_m < legs.stop_radius_m:
+        return entered(s, "descend", obs.t)
+    goal = min(legs.step_fraction * s.range_est_m, legs.max_step_m, s.heading_leg_m)
+    return entered(s, "advance", obs.t, leg_goal_m=goal)
