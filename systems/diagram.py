@@ -13,7 +13,6 @@ from aira_drake.sensing import pd_mismatch
 from aira_drake.sensing import photodiode
 from aira_drake.sensing.reading_constants import reading_constants
 from aira_drake.guidance import rigs
-from aira_drake.guidance.state import PHASES
 from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.light.daylight import Daylight
@@ -245,7 +244,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
             readings_port=raw_readings,
             tilt_port=servo.get_tilt_output_port(),
             phase_port=guide.get_phase_output_port(),
-            phase_names=list(PHASES),
+            phase_names=list(guide.phase_names),
             full_scale_v=photodiode.saturation_voltage(scenario.photodiode),
             p_start_W=resolved_start(scenario, scene)[0])
         from systems.viz.opening_marker import OpeningMarker

@@ -72,6 +72,7 @@ import numpy as np
 
 from aira_drake.guidance import advance, descent, recovery, tilt_sweep, yaw_search
 from aira_drake.guidance.commands import Command
+from aira_drake.guidance.law_interface import GuidanceReport
 from aira_drake.guidance.params import GuidanceParams
 from aira_drake.guidance.roles import RigRoles
 from aira_drake.guidance.state import (PHASES, TERMINAL_PHASES, Estimate, GuidanceState,
@@ -124,3 +125,10 @@ def guidance_step(params: GuidanceParams, roles: RigRoles, reading: ReadingConst
     else:
         s, command = _STEPS[s.phase](params, roles, reading, s, obs)
     return replaced(s, last_tilt_cmd_rad=command.tilt_rad), command
+
+
+def guidance_report(state: GuidanceState) -> GuidanceReport:
+    """What the law did besides flying: line-of-sight jumps, retries, holds, abort."""
+    return GuidanceReport(los_jumps_s=tuple(state.los_jumps),
+                          retries_s=tuple(state.retry_times), holds=tuple(state.holds),
+                          abort_reason=state.abort_reason)

@@ -4,9 +4,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from aira_drake.guidance import apriltag_law as law
 from aira_drake import frames
 from aira_drake.evaluation.episode import height_above_support_m
+from aira_drake.guidance import apriltag_law as law
+from aira_drake.guidance.law_interface import GuidanceReport
 
 
 class AprilTagGuidance(LeafSystem):
@@ -85,6 +86,10 @@ class AprilTagGuidance(LeafSystem):
 
     def law_state(self, context) -> law.AprilTagState:
         return context.get_abstract_state(self._memory_index).get_value()[0]
+
+    def law_report(self, context) -> GuidanceReport:
+        """Empty: the camera law has no line-of-sight jumps, retries, holds or abort."""
+        return GuidanceReport()
 
     def _calc_setpoint(self, context, output):
         command = context.get_abstract_state(self._memory_index).get_value()[1]

@@ -9,6 +9,7 @@ from aira_drake import frames
 from aira_drake.evaluation.episode import height_above_support_m
 from aira_drake.guidance import photodiode_law
 from aira_drake.guidance.commands import Command
+from aira_drake.guidance.law_interface import GuidanceReport
 from aira_drake.guidance.params import GuidanceParams
 from aira_drake.guidance.roles import rig_roles
 from aira_drake.guidance.state import PHASES, Estimate, GuidanceState
@@ -42,8 +43,11 @@ class Guidance(LeafSystem):
     (altimeter height above the surface below it, heading, velocity in H) is formed
     from it here.
     setpoint: (4,) [vx, vy, vz] m/s in the heading frame H and yaw rate rad/s.
-    tilt_command: (1,) rad. phase: (1,) index into aira_drake.guidance.state.PHASES.
+    tilt_command: (1,) rad. phase: (1,) index into `phase_names`
+    (aira_drake.guidance.state.PHASES).
     """
+
+    phase_names = PHASES
 
     def __init__(self, rig, params: GuidanceParams, rate_hz: float, scene,
                  reading: ReadingConstants):
@@ -125,6 +129,10 @@ class Guidance(LeafSystem):
     def law_state(self, context) -> GuidanceState:
         """The guidance law's memory (phase history, line-of-sight jumps, ...)."""
         return context.get_abstract_state(self._memory_index).get_value().state
+
+    def law_report(self, context) -> GuidanceReport:
+        """What the law did besides flying (line-of-sight jumps, retries, holds, abort)."""
+        return photodiode_law.guidance_report(self.law_state(context))
 
     def _command(self, context) -> Command:
         return context.get_abstract_state(self._memory_index).get_value().command

@@ -12,7 +12,6 @@ from pydrake.systems.framework import EventStatus
 from aira_drake.evaluation import episode
 from aira_drake import faults
 from aira_drake import frames
-from aira_drake.guidance.state import PHASES
 from aira_drake.vehicle import airframe as vehicle
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scenario import Scenario, load_scenario_scene, resolved_start
@@ -72,9 +71,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     wall_time = time.perf_counter() - loop_start
     sim_time = context.get_time()
 
-    # The camera baseline's law has no line-of-sight jumps (nor a servo: no tilt log).
-    law = guide.law_state(monitor.guide_context)
-    los_jumps = [float(t) for t in getattr(law, "los_jumps", ())]
+    report = guide.law_report(monitor.guide_context)
+    los_jumps = [float(t) for t in report.los_jumps_s]
     logs = episode_logs(diagram, context)
     if meshcat is not None:
         from systems.viz.light_display import ShowLosJumps
@@ -89,7 +87,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
 
     phase_log = diagram.GetSubsystemByName(names.LOG_PHASE).FindLog(context)
     phases = episode.phase_changes(phase_log.sample_times(), phase_log.data()[0],
-                                   phase_names(guide))
+                                   guide.phase_names)
     p_end = monitor.drone_state()[4:7]
     touchdown, crash_point = monitor.touchdown, monitor.crash_point
     outcome = episode.classify_outcome(
@@ -111,9 +109,9 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         crash_point_m=None if crash_point is None else [float(v) for v in crash_point],
         los_jumps_s=los_jumps,
         faults=faults.fault_records(scenario.faults, float(sim_time)),
-        retries_s=[float(t) for t in getattr(law, "retry_times", ())],
-        holds=[[float(t), str(reason)] for t, reason in getattr(law, "holds", ())],
-        abort_reason=getattr(law, "abort_reason", "") or None)
+        retries_s=[float(t) for t in report.retries_s],
+        holds=[[float(t), str(reason)] for t, reason in report.holds],
+        abort_reason=report.abort_reason or None)
     return result, logs
 
 
@@ -134,10 +132,11 @@ class _EpisodeMonitor:
         self.guide_context = guide.GetMyContextFromRoot(root_context)
         self._state_port = plant.get_state_output_port(body.model_instance())
         self._phase_port = guide.get_phase_output_port()
-        names_ = phase_names(guide)
-        self._lost_index = names_.index("lost")
+        phase_names = guide.phase_names
+        self._lost_index = phase_names.index("lost")
         # The camera baseline's law has no aborted phase.
-        self._aborted_index = names_.index("aborted") if "aborted" in names_ else None
+        self._aborted_index = (phase_names.index("aborted") if "aborted" in phase_names
+                               else None)
         self._scene = scene
         self._half_height = 0.5 * params.collision_box_m[2]
         # Above the highest support the drone cannot be resting: a cheap test every step.
@@ -189,11 +188,6 @@ class _EpisodeMonitor:
             self.touchdown = self._resting_since
             return EventStatus.ReachedTermination(self._diagram, "touchdown")
         return EventStatus.Succeeded()
-
-
-def phase_names(guide) -> tuple:
-    """The names the guidance system's phase port indexes (the camera law has its own)."""
-    return getattr(guide, "phase_names", PHASES)
 
 
 def episode_logs(diagram, context) -> dict:

@@ -3,10 +3,9 @@
 import sys
 from pathlib import Path
 
-from aira_drake.guidance import rigs
-from aira_drake.guidance.apriltag_law import APRILTAG_PHASES
-from aira_drake.guidance.state import PHASES
 from aira_drake.evaluation.plots import plot_episode
+from aira_drake.guidance import rigs
+from aira_drake.guidance.law_interface import law_phase_names
 from aira_drake.scenario import Scenario
 from systems.run.episode_runner import simulate_episode
 
@@ -33,7 +32,6 @@ def run_landing_job(scenario: Scenario, *, meshcat: bool = False, realtime_rate:
         from aira_drake.scenario import load_scenario_scene
 
         rig = rigs.make_rig(scenario.rig)
-        phases = APRILTAG_PHASES if rig.law == "apriltag" else PHASES
-        plot_episode(logs, result, phases, [m.name for m in rig.mounts], plot_path,
-                     station=load_scenario_scene(scenario).station)
+        plot_episode(logs, result, law_phase_names(rig.law), [m.name for m in rig.mounts],
+                     plot_path, station=load_scenario_scene(scenario).station)
     return result

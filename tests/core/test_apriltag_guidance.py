@@ -264,3 +264,7 @@ def test_guidance_system_steers_towards_a_fixed_detection():
     assert guide.law_state(context).last_seen_s == pytest.approx(1 / 15.0)
     assert guide.altitude_m(x[4:7]) == pytest.approx(1.1)  # off the pad: above the floor
     assert guide.altitude_m([0.0, 0.0, 1.1]) == pytest.approx(1.1 - Station().position[2])
+    # The shared interface of both laws: the camera law has nothing to report.
+    from aira_drake.guidance.law_interface import GuidanceReport
+
+    assert guide.law_report(context) == GuidanceReport()

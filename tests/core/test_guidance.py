@@ -9,7 +9,9 @@ import pytest
 
 from aira_drake.frames import wrap_angle
 from aira_drake.guidance import photodiode_law, rigs
+from aira_drake.guidance.apriltag_law import APRILTAG_PHASES
 from aira_drake.guidance.descent import arpd_velocity_H
+from aira_drake.guidance.law_interface import GuidanceReport, law_phase_names
 from aira_drake.guidance.light_estimates import arpd_direction_H
 from aira_drake.guidance.params import AdvanceParams, GuidanceParams
 from aira_drake.guidance.roles import rig_roles
@@ -78,7 +80,7 @@ class Flight:
     phases: list  # phase names in order of entry
     trajectory: np.ndarray  # (T, 5) x, y, z, yaw, tilt after each step
     step_phases: list  # phase after each step
-    los_jumps: tuple = ()  # s, line-of-sight jumps the law detected
+    report: GuidanceReport = GuidanceReport()  # line-of-sight jumps, retries, holds
 
     @property
     def landing_error_m(self):
@@ -121,7 +123,7 @@ def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=No
             outcome = "landed"
             break
     return Flight(outcome, t, p, [name for name, _ in state.history], np.array(traj),
-                  step_phases, state.los_jumps)
+                  step_phases, photodiode_law.guidance_report(state))
 
 
 def first_index(phases, name):
@@ -267,7 +269,8 @@ def test_aira_lands_within_10_cm_in_the_papers_phase_order(distance_m):
                  t_max_s=90.0)
     assert flight.outcome == "landed", flight.phases
     assert flight.landing_error_m < 0.10
-    assert flight.los_jumps == ()  # the NLOS jump detector must not fire in line of sight
+    # The NLOS jump detector must not fire in line of sight; nothing to recover from.
+    assert flight.report == GuidanceReport()
     order = [first_index(flight.phases, name)
              for name in ("yaw_sweep", "tilt_sweep", "advance", "arpd", "descend", "landed")]
     assert None not in order and order == sorted(order), flight.phases
@@ -325,6 +328,7 @@ def test_far_beyond_range_ends_lost_in_place():
     # The first search and RecoveryParams.search_retries more, then lost.
     retries = GuidanceParams().recovery.search_retries
     assert flight.phases == ["yaw_sweep", "tilt_sweep"] * (1 + retries) + ["lost"]
+    assert len(flight.report.retries_s) == retries and flight.report.abort_reason == ""
     assert np.hypot(flight.p_end_W[0] - 40.0, flight.p_end_W[1]) < 0.05
     assert flight.p_end_W[2] == pytest.approx(1.1, abs=0.05)
 
@@ -381,6 +385,12 @@ def test_state_updates_copy_and_reject_unknown_fields():
     assert dataclasses.replace(state, substage=2) == moved
     with pytest.raises(TypeError, match="no field"):
         replaced(state, substge=2)
+
+
+def test_both_laws_name_their_phases_by_rig_law():
+    assert law_phase_names(rigs.make_rig("aira").law) == PHASES
+    assert law_phase_names(rigs.make_rig("arpd3").law) == PHASES
+    assert law_phase_names(rigs.make_rig("apriltag").law) == APRILTAG_PHASES
 
 
 def test_guidance_tuning_is_set_per_phase_group_from_scenario_yaml(tmp_path):

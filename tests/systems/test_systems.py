@@ -8,7 +8,6 @@ from pydrake.systems.analysis import Simulator
 
 from aira_drake.light import emitters
 from aira_drake.guidance.params import GuidanceParams
-from aira_drake.guidance.state import PHASES
 from aira_drake.sensing import photodiode
 from aira_drake.guidance import rigs
 from aira_drake.sensing.reading_constants import reading_constants
@@ -86,7 +85,7 @@ def test_guidance_system_outputs_a_command_and_a_phase():
     system.get_drone_state_input_port().FixValue(context, hovering_state([2.0, 0.0, 1.1]))
     assert system.get_setpoint_output_port().Eval(context).shape == (4,)
     phase0 = system.get_phase_output_port().Eval(context)[0]
-    assert PHASES[int(phase0)] == "yaw_sweep"  # AIRA starts by sweeping yaw
+    assert system.phase_names[int(phase0)] == "yaw_sweep"  # AIRA starts by sweeping yaw
     Simulator(system, context).AdvanceTo(1.0)
     setpoint = system.get_setpoint_output_port().Eval(context)
     assert np.all(np.isfinite(setpoint))
