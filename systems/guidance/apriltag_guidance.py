@@ -4,9 +4,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from aira_drake.guidance import apriltag_law as law
 from aira_drake import frames
-from aira_drake.evaluation.episode import on_pad
+from aira_drake.evaluation.episode import height_above_support_m
+from aira_drake.guidance import apriltag_law as law
+from aira_drake.guidance.law_interface import GuidanceReport
 
 
 class AprilTagGuidance(LeafSystem):
@@ -40,8 +41,7 @@ class AprilTagGuidance(LeafSystem):
         # A parameter, not a constant: a sweep sets it per run (set_params).
         self._params_index = self.DeclareAbstractParameter(AbstractValue.Make(params))
         self._p_BC = np.asarray(p_BC, float)
-        self._floor_z = scene.room.min[2] if scene.room is not None else 0.0
-        self._station = scene.station
+        self._scene = scene
         self._detection_port = self.DeclareVectorInputPort("detection", 4)
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
         initial = (law.AprilTagState(), law.AprilTagCommand(np.zeros(3), 0.0, "search"))
@@ -71,10 +71,7 @@ class AprilTagGuidance(LeafSystem):
 
     def altitude_m(self, p_WB) -> float:
         """The altimeter: CoM height above the pad or the floor below it."""
-        support_z = self._floor_z
-        if self._station is not None and on_pad(p_WB, self._station):
-            support_z = self._station.position[2]
-        return float(p_WB[2] - support_z)
+        return height_above_support_m(p_WB, self._scene)
 
     def _update(self, context, state):
         memory, _ = context.get_abstract_state(self._memory_index).get_value()
@@ -89,6 +86,10 @@ class AprilTagGuidance(LeafSystem):
 
     def law_state(self, context) -> law.AprilTagState:
         return context.get_abstract_state(self._memory_index).get_value()[0]
+
+    def law_report(self, context) -> GuidanceReport:
+        """Empty: the camera law has no line-of-sight jumps, retries, holds or abort."""
+        return GuidanceReport()
 
     def _calc_setpoint(self, context, output):
         command = context.get_abstract_state(self._memory_index).get_value()[1]
