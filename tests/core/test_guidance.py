@@ -395,7 +395,7 @@ def test_both_laws_name_their_phases_by_rig_law():
 
 def test_guidance_tuning_is_set_per_phase_group_from_scenario_yaml(tmp_path):
     from aira_drake.scenario import load_scenario
-    from aira_drake.scene.schema import SceneError
+    from aira_drake.typed_yaml import SceneError
 
     f = tmp_path / "tuned.yaml"
     f.write_text("guidance: {noise_floor_lsb: 4.0, advance: {switch_ratio: 0.9},\n"
