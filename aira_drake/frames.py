@@ -10,6 +10,11 @@ import math
 import numpy as np
 
 STATE_SIZE = 13
+# The parts of that state by name, for indexing without magic numbers: x[POSITION].
+QUATERNION_WXYZ = slice(0, 4)  # of R_WB
+POSITION = slice(4, 7)  # p_WB, m
+ANGULAR_VELOCITY = slice(7, 10)  # w_WB in W, rad/s
+VELOCITY = slice(10, 13)  # v_WB in W, m/s
 
 
 def wrap_angle(a: float) -> float:
@@ -44,7 +49,8 @@ def yaw_from_quaternion_wxyz(q) -> float:
 def split_drone_state(x):
     """(R_WB, p_WB, w_WB, v_WB) from the 13-element free-body state."""
     x = np.asarray(x, float)
-    return rotation_from_quaternion_wxyz(x[0:4]), x[4:7], x[7:10], x[10:13]
+    return (rotation_from_quaternion_wxyz(x[QUATERNION_WXYZ]), x[POSITION],
+            x[ANGULAR_VELOCITY], x[VELOCITY])
 
 
 def heading_velocity(v_WB, yaw_rad) -> np.ndarray:

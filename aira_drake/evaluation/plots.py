@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from aira_drake import frames
+
 
 def plot_episode(logs: dict, result, phase_names, reading_labels, out_path,
                  station=None) -> None:
@@ -18,7 +20,7 @@ def plot_episode(logs: dict, result, phase_names, reading_labels, out_path,
     t_x, x = logs["log_drone_state"]
     t_r, readings = logs["log_readings"]
     t_p, phase = logs["log_phase"]
-    p = x[4:7]
+    p = x[frames.POSITION]
     fig, (ax_top, ax_z, ax_r) = plt.subplots(1, 3, figsize=(15, 4.5))
 
     ax_top.plot(p[0], p[1], "-", color="tab:blue", label="flown path")

@@ -80,8 +80,8 @@ class AprilTagGuidance(LeafSystem):
         new_memory, command = law.apriltag_step(
             params, memory,
             law.TagDetection.from_vector(self._detection_port.Eval(context)),
-            frames.rotation_from_quaternion_wxyz(x[0:4]), self._p_BC,
-            self.altitude_m(x[4:7]), context.get_time())
+            frames.rotation_from_quaternion_wxyz(x[frames.QUATERNION_WXYZ]), self._p_BC,
+            self.altitude_m(x[frames.POSITION]), context.get_time())
         state.get_mutable_abstract_state(self._memory_index).set_value((new_memory, command))
 
     def law_state(self, context) -> law.AprilTagState:

@@ -108,9 +108,9 @@ class Guidance(LeafSystem):
     def estimate(self, drone_state) -> Estimate:
         """What the drone knows: altimeter height, heading, velocity in H."""
         x = np.asarray(drone_state)
-        p_WB, v_WB = x[4:7], x[10:13]
-        yaw = frames.yaw_from_quaternion_wxyz(x[0:4])
-        R_WB = frames.rotation_from_quaternion_wxyz(x[0:4])
+        p_WB, v_WB = x[frames.POSITION], x[frames.VELOCITY]
+        yaw = frames.yaw_from_quaternion_wxyz(x[frames.QUATERNION_WXYZ])
+        R_WB = frames.rotation_from_quaternion_wxyz(x[frames.QUATERNION_WXYZ])
         return Estimate(altitude_m=height_above_support_m(p_WB, self._scene), yaw_rad=yaw,
                         v_H=frames.heading_velocity(v_WB, yaw), up_B=R_WB[2].copy())
 

@@ -76,9 +76,9 @@ class LightTransport(LeafSystem):
 
     def photodiode_frames_W(self, drone_state, tilt_rad):
         """(p_WP, n_W) of every photodiode, (N,3) each."""
-        R_WB = frames.rotation_from_quaternion_wxyz(drone_state[0:4])
+        R_WB = frames.rotation_from_quaternion_wxyz(drone_state[frames.QUATERNION_WXYZ])
         n_B = self._rig_frames.normals_B(tilt_rad)
-        return drone_state[4:7] + self._rig_frames.p_BP @ R_WB.T, n_B @ R_WB.T
+        return drone_state[frames.POSITION] + self._rig_frames.p_BP @ R_WB.T, n_B @ R_WB.T
 
     def _calc_irradiance(self, context, output):
         p_WP, n_W = self.photodiode_frames_W(

@@ -8,6 +8,7 @@ aira_drake.vehicle.control.cascaded_control (plain numpy); this system samples i
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
+from aira_drake import frames
 from aira_drake.scene import schema as scene_mod
 from aira_drake.vehicle.airframe import VehicleParams, hover_thrust_per_rotor_n
 from aira_drake.vehicle.control import (FlightControllerGains, advance_yaw_setpoint,
@@ -94,7 +95,8 @@ class FlightController(LeafSystem):
                 [s * (qx * qz - w * qy), s * (qy * qz + w * qx), 1 - s * (qx * qx + qy * qy)]]
 
     def _initialize(self, context, discrete_state):
-        R_WB = self._attitude(self._state_port.Eval(context)[0:4].tolist())
+        x = self._state_port.Eval(context)
+        R_WB = self._attitude(x[frames.QUATERNION_WXYZ].tolist())
         discrete_state.get_mutable_value(self._yaw_index)[0] = yaw_of(R_WB)
 
     def _update(self, context, discrete_state):
@@ -103,14 +105,15 @@ class FlightController(LeafSystem):
         x = self._state_port.Eval(context).tolist()
         sp = self._setpoint_port.Eval(context).tolist()
         yaw_state = discrete_state.get_mutable_value(self._yaw_index)
-        R_WB = self._attitude(x[0:4])
+        R_WB = self._attitude(x[frames.QUATERNION_WXYZ])
         yaw = yaw_of(R_WB)
         max_err = self._gains.max_yaw_error_rad
         # This sample's heading setpoint: the held one, kept within reach of the heading.
         yaw_des = advance_yaw_setpoint(float(yaw_state[0]), yaw, 0.0, 0.0, max_err)
         integral = discrete_state.get_mutable_value(self._integral_index)
         thrusts, integral[:] = rotor_thrusts_with_integral(
-            self._params, self._gains, R_WB, x[7:10], x[10:13], sp[0:3], yaw_des, sp[3],
+            self._params, self._gains, R_WB, x[frames.ANGULAR_VELOCITY], x[frames.VELOCITY],
+            sp[0:3], yaw_des, sp[3],
             self._g, integral.tolist(), self._dt)
         discrete_state.get_mutable_value(self._command_index)[:] = thrusts
         yaw_state[0] = advance_yaw_setpoint(yaw_des, yaw, sp[3], self._dt, max_err)

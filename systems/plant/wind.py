@@ -48,7 +48,7 @@ class WindDrag(LeafSystem):
         return disturbances.wind_velocity_m_s(self._steady, self._gusts, t_s)
 
     def _calc_forces(self, context, output):
-        v_WB = self._state_port.Eval(context)[10:13]
+        v_WB = self._state_port.Eval(context)[frames.VELOCITY]
         f = ExternallyAppliedSpatialForce()
         f.body_index = self._body_index
         f.p_BoBq_B = np.zeros(3)

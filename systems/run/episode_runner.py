@@ -88,7 +88,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
     phase_log = diagram.GetSubsystemByName(names.LOG_PHASE).FindLog(context)
     phases = episode.phase_changes(phase_log.sample_times(), phase_log.data()[0],
                                    guide.phase_names)
-    p_end = monitor.drone_state()[4:7]
+    p_end = monitor.drone_state()[frames.POSITION]
     touchdown, crash_point = monitor.touchdown, monitor.crash_point
     outcome = episode.classify_outcome(
         touched_down=touchdown is not None,
@@ -167,16 +167,17 @@ class _EpisodeMonitor:
             phase = self._phase_port.Eval(self.guide_context)[0]
             if phase == self._lost_index or phase == self._aborted_index:
                 return EventStatus.ReachedTermination(self._diagram, "lost or aborted")
-            if self._watch.may_touch(x[4:7]):
+            if self._watch.may_touch(x[frames.POSITION]):
                 point = self._watch.contact_point(
-                    frames.rotation_from_quaternion_wxyz(x[0:4]), x[4:7])
+                    frames.rotation_from_quaternion_wxyz(x[frames.QUATERNION_WXYZ]),
+                    x[frames.POSITION])
                 if point is not None:
                     self.crash_point = point
                     return EventStatus.ReachedTermination(self._diagram, "crashed")
         if x[6] > self._highest_rest_z:
             self._resting_since = None
             return EventStatus.Succeeded()
-        p_WB, v_WB = x[4:7], x[10:13]
+        p_WB, v_WB = x[frames.POSITION], x[frames.VELOCITY]
         p_W_underside = (p_WB[0], p_WB[1], p_WB[2] - self._half_height)
         resting = (episode.height_above_support_m(p_W_underside, self._scene) < REST_GAP_M
                    and np.linalg.norm(v_WB) < REST_SPEED_M_S)

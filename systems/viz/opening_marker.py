@@ -79,11 +79,12 @@ class OpeningMarker(LeafSystem):
         v_H = np.asarray(setpoint, float)[:2]
         if np.hypot(*v_H) < MOVING_SETPOINT_M_S:
             return None
-        yaw = frames.yaw_from_quaternion_wxyz(state[0:4])
+        yaw = frames.yaw_from_quaternion_wxyz(state[frames.QUATERNION_WXYZ])
         c, s = math.cos(yaw), math.sin(yaw)
         heading_W = np.array([c * v_H[0] - s * v_H[1], s * v_H[0] + c * v_H[1], 0.0])
-        ahead = opening_ahead(self._geometry, self._lights, state[4:7], heading_W)
-        return None if ahead.point_W is None else (state[4:7], heading_W, ahead)
+        ahead = opening_ahead(self._geometry, self._lights, state[frames.POSITION],
+                              heading_W)
+        return None if ahead.point_W is None else (state[frames.POSITION], heading_W, ahead)
 
     def _publish(self, context):
         t = context.get_time()
