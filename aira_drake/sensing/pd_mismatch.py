@@ -37,7 +37,7 @@ class PdMismatchParams:
     """Spread of the photodiodes' gains and offsets, drawn per episode from its seed."""
 
     # Off by default: with the spreads below (and the calibration's residual), the
-    # guidance's 1 % "readings equal" tolerance (GuidanceParams.equal_tolerance) is
+    # guidance's 1 % "readings equal" tolerance (guidance CentringParams.equal_tolerance) is
     # never met and ArPD landings time out (README, "Sensing imperfections").
     enabled: bool = False
     # 1 sigma relative gain spread. SBBS002 gives the OPT101's responsivity as typical

@@ -117,7 +117,7 @@ def test_aira_lands_outdoors_with_filters():
     # Daylight's tilt dependence (a side-facing PD sees half sky, a downward one the
     # darker ground: 1.4 V against the bulb's ~25 mV at 3 m) makes guidance sweep the
     # tilt facing away from the light too and take every level above the fitted
-    # daylight model (aira_drake.guidance.photodiode_law, ambient_contrast_ratio); it then switches to
+    # daylight model (aira_drake.guidance.yaw_search and tilt_sweep, ambient_contrast_ratio); it then switches to
     # the array near the pad, as indoors, and lands.
     result = run_episode(Scenario(scene_file=str(OUTDOOR), start=[3.0, 0.0, 1.1], seed=1,
                                   duration_s=40.0))
