@@ -13,7 +13,7 @@
 # uniform to 135 deg from the up axis, tapering to nothing at 180 deg. It stands 0.8 m
 # from the pad (on a 0.5 m stool), perpendicular to the default approach from +x.
 #
-# What the spectra give (aira_drake/light/spectra.py, tests/test_lamp.py): per watt, the
+# What the spectra give (aira_drake/light/spectra.py, tests/scenarios/test_lamp.py): per watt, the
 # lamp's in-band signal is 23 % of the bulb's on a bare OPT101 and 3.5 % behind the
 # default 850 nm + 780 nm stack, a 6.6x rejection. 80 W of lamp is still 1.9 W of
 # bulb-equivalent light behind the filters, against the bulb's 0.73 W: the filtered

@@ -24,7 +24,7 @@ description: >
   lights only the nook, the mouth, the cabinet's west face and the channel's south
   end, and the starts see none of those: no direct path from the bulb to any start,
   and no single-bounce path either (every surface point the bulb sees directly is
-  hidden from every start; tests/test_nlos_scenes.py checks both on a dense sample of
+  hidden from every start; tests/core/test_nlos_scenes.py checks both on a dense sample of
   the surfaces). Light reaches the starts only after two or more reflections. Starts,
   1.1 m high: north_west (1.5, 4.5), north (4.0, 4.5), east (7.5, 1.0). Not every
   place in the room is that dark: a band running north-east from the exit gap (from

@@ -9,7 +9,7 @@
 # (1.29 W/m^2 effective, 3.7 V) once a side-facing photodiode sees more than ~70 W/m^2
 # of diffuse sky. Full sun (900 W/m^2 beam at 60 deg elevation plus 100 W/m^2 sky)
 # saturates it by a factor of 4 even filtered, and by ~65 without filters
-# (tests/test_outdoor.py computes both). The sky below, 40 W/m^2 diffuse (a dull
+# (tests/scenarios/test_outdoor.py computes both). The sky below, 40 W/m^2 diffuse (a dull
 # overcast day, roughly 4 to 5 klux), is inside the range where the paper's finding
 # (filtered: a DC offset; unfiltered: saturation) can hold.
 description: >

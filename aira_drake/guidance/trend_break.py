@@ -44,7 +44,7 @@ break; a jump into saturation is still detected (its clipped size is a lower bou
 Detectability: a jump from a trend level s_pre (V above dark) is found when its ratio
 exceeds about max(min_ratio, exp(k_sigma * sqrt(2) * noise_v / s_pre)); with the
 defaults x3 is found reliably from 4 mV above dark, x10 from 1 mV, and nothing below
-the floor (0.9 mV) counts as a level (tests/test_trend_break.py).
+the floor (0.9 mV) counts as a level (tests/core/test_trend_break.py).
 
 State is explicit (:class:`TrendBreakState`, replaced, never mutated), so the guidance
 state can carry it and a Drake LeafSystem can keep it in an abstract discrete state.

@@ -22,7 +22,7 @@ that is 1.09 W radiated), so every bulb signal is what it was before spectra exi
 The paper's filter text is inconsistent: it names a "940 nm band pass + 780 nm low pass"
 stack for a bulb it measured to peak at 840 nm. A 940 nm interference band-pass of
 usual width (tens of nm) passes essentially none of an 845 nm LED's light
-(tests/test_spectra.py computes < 0.1 %), and a 780 nm short-pass ("low pass" in
+(tests/core/test_spectra.py computes < 0.1 %), and a 780 nm short-pass ("low pass" in
 wavelength) would block it too. The default stack therefore reads the paper as:
 
 - an 850 nm band-pass, 50 nm FWHM (the common "850 nm IR band-pass" for 850 nm LED
@@ -36,8 +36,8 @@ bulb's signal and 10 % of the lamp's). No filter at 850 nm does much better: whe
 band is narrower than the LED, the lamp-to-bulb ratio tends to
 s_lamp(845) / s_bulb(peak) = 2.4 %, fixed by the sources. So a 100 W lamp (80 W
 radiant) near the pad stays brighter in-band than the ~1 W bulb even filtered
-(tests/test_lamp.py). Daylight (5778 K) keeps 3.05 % per watt behind the stack,
-49.5 % on a bare OPT101 (tests/test_outdoor.py).
+(tests/scenarios/test_lamp.py). Daylight (5778 K) keeps 3.05 % per watt behind the stack,
+49.5 % on a bare OPT101 (tests/scenarios/test_outdoor.py).
 """
 
 import dataclasses

@@ -3,7 +3,7 @@
 A scene is a YAML file read into the dataclasses below
 (:func:`aira_drake.scene.loading.load_scene`). Lengths are metres, angles degrees in
 files (radians inside the library), powers watts. Every field carries a comment; the
-public keys are documented in README.md ("Scene files").
+public keys are documented in docs/scenes.md.
 """
 
 import dataclasses

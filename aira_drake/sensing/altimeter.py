@@ -31,7 +31,7 @@ emitter pointing down: cos beta = cos psi = cos theta and d = h / cos theta, so
 
     E = rho P (1 - cos^5 alpha) / (5 pi h^2 (1 - cos alpha))   -> rho P / (pi h^2)
 
-for a narrow cone (tests/test_altimeter.py checks the quadrature against it). The
+for a narrow cone (tests/core/test_altimeter.py checks the quadrature against it). The
 amplitude thus grows as rho / h^2. Not modelled: the floor's other light paths
 (interreflections of the burst), occlusion of the spot by the drone or obstacles, walls
 inside the cone, light leaking inside the drone from the emitter to the photodiodes.
@@ -61,7 +61,7 @@ class AltimeterParams:
 
     # Whether the bursts reach the photodiodes. The paper's drones fly with the
     # altimeter on, but the default is off: with it (and the filter) the NLOS env5
-    # regression lands 11 of 20 seeds instead of 16 (README, "Sensing imperfections").
+    # regression lands 11 of 20 seeds instead of 16 (docs/sensing.md).
     enabled: bool = False
     # s, inter-measurement period. Bitcraze's Flow deck v2 driver (crazyflie-firmware,
     # zranger2.c) restarts a VL53L1X measurement every 100 ms; ST's examples use 100 ms too.

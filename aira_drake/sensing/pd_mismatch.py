@@ -38,7 +38,7 @@ class PdMismatchParams:
 
     # Off by default: with the spreads below (and the calibration's residual), the
     # guidance's 1 % "readings equal" tolerance (guidance CentringParams.equal_tolerance) is
-    # never met and ArPD landings time out (README, "Sensing imperfections").
+    # never met and ArPD landings time out (docs/sensing.md).
     enabled: bool = False
     # 1 sigma relative gain spread. SBBS002 gives the OPT101's responsivity as typical
     # only (0.45 A/W at 650 nm); silicon photodiodes of one type vary by a few percent,

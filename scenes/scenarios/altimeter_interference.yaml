@@ -1,6 +1,6 @@
 # The default landing with the drone's time-of-flight altimeter bursting into the
-# photodiodes and the paper's rolling-minimum filter against it (README, "Sensing
-# imperfections"). python scripts/land.py --scenario THIS
+# photodiodes and the paper's rolling-minimum filter against it (docs/sensing.md).
+# python scripts/land.py --scenario THIS
 scene_file: ../los_hall.yaml
 rig: aira
 start: [3.0, 0.0, 1.1]

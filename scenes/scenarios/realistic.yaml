@@ -1,6 +1,6 @@
 # The default landing with every imperfection at its plausible value, including those
 # that are off by default because they break a regression calibrated on the paper
-# (README, "Sensing imperfections" and "Vehicle imperfections and faults"):
+# (docs/sensing.md and docs/vehicle.md):
 #   - the drone's velocity estimate drifts (0.004 m/s/sqrt(s), optical flow + IMU);
 #   - the time-of-flight altimeter bursts into the photodiodes, and the paper's
 #     rolling-minimum filter removes them;

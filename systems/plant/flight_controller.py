@@ -22,7 +22,7 @@ from systems.plant.scene_plant import AddSceneToPlant
 # (Crazyflie firmware: POSITION_RATE 100 Hz). Here one rate serves the whole cascade, and
 # one Python update costs ~75 us of CPU with Drake's binding overhead, more than a 10 ms
 # plant step (~27 us): it sets the simulation speed. So we take 50 Hz: still ~25x the fastest loop (Mini 2 attitude, 13 rad/s = 2 Hz), and
-# velocity step responses match 100 Hz within 2 % (tests/test_flight_controller.py).
+# velocity step responses match 100 Hz within 2 % (tests/systems/test_flight_controller.py).
 DEFAULT_CONTROLLER_RATE_HZ = 50.0
 
 STATE_SIZE = 13  # free-body state: q_WB (w, x, y, z), p_WB, w_WB (in W), v_WB (in W)

@@ -37,7 +37,7 @@ from aira_drake.vehicle.airframe import VehicleParams, hover_thrust_per_rotor_n,
 # bench_flight.py). 10 ms still resolves the vehicle: the fastest closed-loop mode is the
 # Mini 2's attitude loop at 13 rad/s (w h = 0.13), the motor lags (30-50 ms) are
 # discretised exactly, and a 5 cm drop or a 0.3 m/s touchdown penetrates < 5 mm
-# (tests/test_vehicle.py).
+# (tests/systems/test_vehicle.py).
 DEFAULT_PLANT_TIME_STEP_S = 0.01
 
 # Contact. The collision box is compliant-hydroelastic (a pressure patch on flat

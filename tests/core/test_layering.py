@@ -11,7 +11,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 PACKAGES = ("aira_drake", "systems")
-MAX_MODULE_LINES = 500  # STYLE.md: a module past ~500 lines is usually two concepts
+MAX_MODULE_LINES = 500  # past ~500 lines a module usually holds two concepts
 
 
 def _module_name(path: Path) -> str:
