@@ -238,7 +238,7 @@ def test_forced_publish_draws_pose_tilt_bars_and_phase(meshcat):
     (args, _), = spy.of("SetTransform", "/aira/hud")
     np.testing.assert_allclose(args[1].translation(), [0.5, -0.3, 1.1])
     np.testing.assert_allclose(args[1].rotation().matrix(),
-                               helpers.hud_rotation(viz.DEFAULT_CAMERA_OFFSET_W))
+                               helpers.hud_rotation(helpers.DEFAULT_CAMERA_OFFSET_W))
 
     scales = [spy.of("SetProperty", f"/aira/hud/bars/{i}/level")[0][0] for i in range(3)]
     assert all(a[1] == "scale" and a[3] == 0.25 for a in scales)
