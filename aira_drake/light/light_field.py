@@ -17,6 +17,7 @@ import numpy as np
 from aira_drake.light import emitters as emitters_mod
 from aira_drake.scene import schema as scene_mod
 from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.scene.light_sources import scene_with_paper_source
 from aira_drake.light.direct import direct_irradiance
 
 NORMAL_MODES = ("down", "side")
@@ -136,15 +137,6 @@ def light_field_map(geometry: SceneGeometry, sources, center_xy, *, height_m: fl
                          sections[0], sections[1], label)
 
 
-def scene_with_paper_source(scene: scene_mod.Scene, name: str) -> scene_mod.Scene:
-    """A copy of ``scene`` whose first emitter radiates as the paper source ``name``."""
-    if not scene.emitters:
-        raise ValueError("the scene has no emitter to replace")
-    first = dataclasses.replace(scene.emitters[0],
-                                pattern=scene_mod.PaperSource(name=name))
-    return dataclasses.replace(scene, emitters=[first, *scene.emitters[1:]])
-
-
 def scene_light_field(scene: scene_mod.Scene, **kwargs) -> LightFieldMap:
     """light_field_map for a whole scene, centred on its station."""
     return light_field_map(SceneGeometry.from_scene(scene),
@@ -153,8 +145,8 @@ def scene_light_field(scene: scene_mod.Scene, **kwargs) -> LightFieldMap:
 
 
 def compare_paper_sources(scene: scene_mod.Scene, **kwargs) -> list[LightFieldMap]:
-    """One map per paper light source (scene_mod.PAPER_SOURCE_NAMES order), each with
-    the scene's first emitter's pattern replaced by that source."""
+    """One map per paper light source (scene_mod.PAPER_SOURCE_NAMES order), the scene's
+    landing light radiating as each in turn (scene.light_sources)."""
     geometry = SceneGeometry.from_scene(scene)
     maps = []
     for name in scene_mod.PAPER_SOURCE_NAMES:
