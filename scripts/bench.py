@@ -1,161 +1,17 @@
-"""Benchmarks, on one core.
+"""Benchmarks, on one core (systems.run.benchmarks says what each measures).
 
     python scripts/bench.py [--repeats 3] [--json out/bench.json]
 
-1. Real-time factor of the default landing (median and range of simulated seconds per
-   wall second over the repeats; the simulation loop timed alone, set-up separately).
-2. The same for an NLOS episode: the door scene (nlos_env4), AIRA rig, 3 reflection
-   bounces.
-3. The camera baseline (rig apriltag: Drake-rendered 320 x 240 camera at 15 Hz, AprilTag
-   detection) landing from inside the camera's view, target >= 2x real time.
-4. The reflections' per-scene precomputation for nlos_env4 into an empty cache, and the
-   error of the fast (cached irradiance volume) gather against the brute-force gather
-   over every patch at random receivers.
-4. Sweep throughput (systems.run.sweep): episodes per minute of a fixed 18-episode LOS
-   grid on 1 and on 2 worker processes, on all the cores the process may use (this
-   one is not pinned), worker start-up included. `--sweep-only` runs just this.
+The batch throughput (an 18-episode LOS sweep on 1 and 2 worker processes) runs
+first, on every core the process may use; `--sweep-only` runs just it. Then the real-time
+factor of the default landing, an NLOS episode and the camera baseline, and the
+reflections' precomputation and gather error, pinned to one core.
 """
 
 import argparse
-import json
-import os
-import statistics
 import sys
 
-import tempfile
-import time
-from pathlib import Path
-
-import numpy as np
-
-
-from aira_drake.paths import REPO_ROOT
-from aira_drake.light import emitters
-from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings
-from aira_drake.scenario import Scenario
-from aira_drake.scene.schema import load_scene, point_inside_box
-from systems.run.episode_runner import run_episode
-
-DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"
-
-
-def default_landing_scenario(seed: int) -> Scenario:
-    """The `make demo` landing: AIRA rig, los_hall, 3 m away at 1.1 m."""
-    return Scenario(scene_file=str(REPO_ROOT / "scenes" / "los_hall.yaml"),
-                    rig="aira", start=[3.0, 0.0, 1.1], start_yaw_deg=120.0, seed=seed)
-
-
-def bench_default_landing(repeats: int) -> dict:
-    runs = [run_episode(default_landing_scenario(seed=1 + i)) for i in range(repeats)]
-    return _episode_stats("default landing (aira, los_hall, 3 m, 1.1 m)", runs)
-
-
-def bench_nlos_episode(repeats: int) -> dict:
-    runs = [run_episode(Scenario(scene_file=str(DOOR_SCENE), rig="aira", start_name="south",
-                                 seed=1 + i, reflection_bounces=3, duration_s=150.0))
-            for i in range(repeats)]
-    return _episode_stats("NLOS episode (aira, nlos_env4 door, start south, 3 bounces)", runs)
-
-
-def bench_apriltag_landing(repeats: int) -> dict:
-    runs = [run_episode(Scenario(scene_file=str(REPO_ROOT / "scenes" / "los_hall.yaml"),
-                                 rig="apriltag", start=[0.35, -0.2, 1.1], start_yaw_deg=40.0,
-                                 seed=1 + i, duration_s=30.0))
-            for i in range(repeats)]
-    return _episode_stats("camera baseline (apriltag, los_hall, 0.4 m, 1.1 m)", runs)
-
-
-def bench_reflections(num_receivers: int = 30) -> dict:
-    scene = load_scene(DOOR_SCENE)
-    geometry = SceneGeometry.from_scene(scene)
-    sources = emitters.emitters_from_scene(scene)
-    with tempfile.TemporaryDirectory() as cache:
-        start = time.perf_counter()
-        model = ReflectionModel.build(geometry, sources, ReflectionSettings(bounces=3),
-                                      cache_dir=cache)
-        build_s = time.perf_counter() - start
-    rng = np.random.default_rng(0)
-    lo, hi = np.array(scene.room.min) + 0.3, np.array(scene.room.max) - 0.3
-    points = rng.uniform(lo, hi, (num_receivers * 3, 3))
-    points = points[[not any(point_inside_box(b, p) for b in scene.boxes) for p in points]]
-    points = points[:num_receivers]
-    normals = rng.normal(size=points.shape)
-    fast = model.reflected_irradiance(points, normals).sum(axis=0)
-    start = time.perf_counter()
-    reference = model.reflected_irradiance_reference(points, normals).sum(axis=0)
-    reference_s = (time.perf_counter() - start) / len(points)
-    start = time.perf_counter()
-    for _ in range(200):
-        model.reflected_irradiance(points[:3], normals[:3])
-    fast_s = (time.perf_counter() - start) / 200
-    rel = (fast - reference) / np.maximum(np.abs(reference), 1e-12)
-    return {"name": "reflections, nlos_env4, 3 bounces", "build_s": round(build_s, 1),
-            "fast_gather_3_receivers_us": round(fast_s * 1e6, 1),
-            "reference_gather_per_receiver_ms": round(reference_s * 1e3, 2),
-            "fast_vs_reference_rms_rel_error": round(float(np.sqrt(np.mean(rel**2))), 4),
-            "fast_vs_reference_max_rel_error": round(float(np.max(np.abs(rel))), 4),
-            "receivers": len(points)}
-
-
-def sweep_bench_spec():
-    """18 LOS episodes: AIRA and ArPD-3 from three named starts, three seeds each."""
-    from systems.run.sweep import SweepSpec
-
-    return SweepSpec(scenario=default_landing_scenario(seed=0), rigs=["aira", "arpd3"],
-                     start_names=["near_0_5m", "one_m", "three_m"], seeds=3, sweep_seed=1)
-
-
-def bench_sweep(workers_list=(1, 2)) -> dict:
-    from systems.run.sweep import run_sweep
-
-    rates, outcomes, cpu = {}, {}, {}
-    load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    for workers in workers_list:
-        cpu_before = _children_cpu_s()
-        with tempfile.TemporaryDirectory() as out:
-            summary = run_sweep(sweep_bench_spec(), Path(out) / "bench.csv", workers=workers,
-                                progress=False)
-        if summary.failed:
-            raise RuntimeError(f"sweep bench: {summary.failed[0][1]}")
-        rates[workers] = summary.episodes_per_minute
-        outcomes[workers] = summary.outcomes
-        # CPU seconds of the (joined) workers, start-up included: what the sweep costs
-        # whatever else runs on the machine.
-        cpu[workers] = (_children_cpu_s() - cpu_before) / summary.ran
-    result = {"name": f"sweep, {summary.total} LOS episodes (aira + arpd3, 3 starts, 3 seeds)",
-              "episodes": summary.total, "cores": len(os.sched_getaffinity(0))
-              if hasattr(os, "sched_getaffinity") else os.cpu_count(),
-              "episodes_per_minute": {w: round(r, 1) for w, r in rates.items()},
-              "worker_cpu_s_per_episode": {w: round(c, 2) for w, c in cpu.items()},
-              "outcomes": outcomes[workers_list[-1]],
-              # Other processes on the cores make the ratio meaningless: say how busy.
-              "load_average_1min_before": load_before}
-    if 1 in rates and 2 in rates:
-        result["speedup_2_over_1"] = round(rates[2] / rates[1], 2)
-    return result
-
-
-def _children_cpu_s() -> float:
-    import resource
-
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def _episode_stats(name, runs) -> dict:
-    factors = [r.real_time_factor for r in runs]
-    return {
-        "name": name,
-        "repeats": len(runs),
-        "outcomes": [r.outcome for r in runs],
-        "sim_time_s": [round(r.sim_time_s, 2) for r in runs],
-        "wall_time_s": [round(r.wall_time_s, 3) for r in runs],
-        "setup_time_s_median": round(statistics.median(r.setup_time_s for r in runs), 3),
-        "real_time_factor_median": round(statistics.median(factors), 1),
-        "real_time_factor_min": round(min(factors), 1),
-        "real_time_factor_max": round(max(factors), 1),
-    }
+from systems.run.benchmarks import run_benchmarks
 
 
 def main(argv=None) -> int:
@@ -167,44 +23,9 @@ def main(argv=None) -> int:
     parser.add_argument("--sweep-only", action="store_true",
                         help="only the sweep throughput benchmark")
     args = parser.parse_args(argv)
-    results = []
-    # First: the sweep uses every core this process may use (its workers inherit it).
-    sweep = bench_sweep()
-    results.append(sweep)
-    rates = sweep["episodes_per_minute"]
-    print(f"{sweep['name']} on {sweep['cores']} cores: "
-          + ", ".join(f"{r} episodes/min on {w} worker{'s' if w > 1 else ''}"
-                      for w, r in rates.items())
-          + f" (2 / 1 workers: {sweep.get('speedup_2_over_1')}x), outcomes {sweep['outcomes']}, "
-          f"load average before {sweep['load_average_1min_before']:.1f}; worker CPU per "
-          f"episode {sweep['worker_cpu_s_per_episode']} s")
-    if args.sweep_only:
-        _write_json(args.json, results)
-        return 0
-    if not args.all_cores and hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    results += [bench_default_landing(args.repeats), bench_nlos_episode(args.repeats),
-                bench_apriltag_landing(args.repeats)]
-    for r in results[1:]:
-        print(f"{r['name']}: {r['real_time_factor_median']}x real time (median of "
-              f"{r['repeats']}, range {r['real_time_factor_min']}-"
-              f"{r['real_time_factor_max']}), set-up {r['setup_time_s_median']} s, "
-              f"outcomes {r['outcomes']}")
-    refl = bench_reflections()
-    results.append(refl)
-    print(f"{refl['name']}: precompute {refl['build_s']} s, fast gather "
-          f"{refl['fast_gather_3_receivers_us']} us per 3 receivers, brute force "
-          f"{refl['reference_gather_per_receiver_ms']} ms per receiver; fast vs brute force "
-          f"over {refl['receivers']} random receivers: rms {refl['fast_vs_reference_rms_rel_error']:.1%}"
-          f", max {refl['fast_vs_reference_max_rel_error']:.1%} of the reflected light")
-    _write_json(args.json, results)
+    run_benchmarks(repeats=args.repeats, sweep_only=args.sweep_only,
+                   one_core=not args.all_cores, json_path=args.json)
     return 0
-
-
-def _write_json(path, results) -> None:
-    if path:
-        with open(path, "w") as f:
-            json.dump(results, f, indent=2)
 
 
 if __name__ == "__main__":

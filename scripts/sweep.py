@@ -7,14 +7,14 @@ again after an interruption and only the missing episodes run.
 import argparse
 import sys
 
-
-from aira_drake.scene.schema import SceneError
 from aira_drake.evaluation.results import ResultsFileError
+from aira_drake.scene.schema import SceneError
 
 
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("spec", help="sweep YAML (fields of systems.run.sweep.SweepSpec)")
+    parser.add_argument("spec", help="sweep YAML (fields of "
+                        "aira_drake.evaluation.sweep_spec.SweepSpec)")
     parser.add_argument("--out", required=True, help="results CSV, appended to")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (default 2; 0: run in this process)")
@@ -28,15 +28,12 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from systems.run.sweep import expand, run_sweep
-    from aira_drake.evaluation.results import completed_keys
+    from systems.run.batch import count_missing, run_sweep
 
     try:
         if args.dry_run:
-            episodes = expand(args.spec)
-            done = completed_keys(args.out)
-            missing = sum(e.key not in done for e in episodes)
-            print(f"{len(episodes)} episodes, {missing} missing from {args.out}")
+            total, missing = count_missing(args.spec, args.out)
+            print(f"{total} episodes, {missing} missing from {args.out}")
             return 0
         summary = run_sweep(args.spec, args.out, workers=args.workers,
                             dask_scheduler=args.dask_scheduler, progress=not args.quiet)

@@ -1,11 +1,12 @@
-"""The results file of a sweep: one CSV row per finished episode, appended at once.
+"""The results file of a batch run (a sweep, a paper experiment): one CSV row per
+finished episode, appended at once.
 
 Crash safety rests on three rules. A row is one ``write`` of one line ending in a
 newline, followed by flush and fsync, so a row is either complete on disk or is an
 unterminated tail. Only newline-terminated lines count as rows; an unterminated tail
 (a kill during the write) is ignored by readers and cut off, and only it, before the
 next append. Rows are never rewritten or reordered, so a finished episode is never lost.
-A lock (``flock``) keeps two sweeps from appending to the same file at once.
+A lock (``flock``) keeps two runs from appending to the same file at once.
 
 Columns (COLUMNS): the episode key, its parameters, and the EpisodeResult fields
 (aira_drake.evaluation.episode); lists are JSON strings, a missing value (no touchdown: no landing
@@ -25,14 +26,17 @@ except ImportError:  # not POSIX: no lock, the rest works
 
 # Parameters of the episode (what the sweep chose), then what the episode measured.
 PARAMETER_COLUMNS = (
-    "key",  # the episode's stable identity in the sweep (systems.run.sweep.EpisodeSpec)
+    # the episode's stable identity in its sweep (aira_drake.evaluation.sweep_spec)
+    "key",
     "scene",  # scene file name
-    "light_source",  # PaperSource name swapped into the scene's emitters; "" = its own
+    # the paper source of the scene's landing light (aira_drake.scene.light_sources);
+    # "" = the scene's own emitters
+    "light_source",
     "rig", "vehicle",
     "start_name",  # the scene's named start, "" for a start given as coordinates
     "start_x_m", "start_y_m", "start_z_m", "start_yaw_deg",
     "replicate",  # 0 .. seeds-1 at one grid point
-    "seed",  # the episode's seed (derived from the sweep seed and the parameters)
+    "seed",  # the episode's seed (derived from the sweep seed and the parameters, or given)
     "duration_s", "reflection_bounces",
 )
 RESULT_COLUMNS = (

@@ -1,7 +1,8 @@
 # A small line-of-sight grid: 4 rigs x 3 starts x 2 headings x 2 seeds = 48 episodes in
 # the hall (direct light only, as the LOS calibration). About 1 s of CPU per episode.
 #   python scripts/sweep.py scenes/sweeps/los_grid.yaml --out results/los_grid.csv
-# Any field of systems.run.sweep.SweepSpec may be set; paths are relative to this file.
+# Any field of aira_drake.evaluation.sweep_spec.SweepSpec may be set; paths are relative
+# to this file.
 scenario_file: ../scenarios/default_landing.yaml   # vehicle, rates, sensor parameters
 rigs: [aira, mpd, spd, arpd3]
 start_names: [one_m, three_m, six_m]   # named starts of los_hall.yaml

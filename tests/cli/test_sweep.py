@@ -1,5 +1,6 @@
-"""Sweeps (systems.run.sweep, scripts/sweep.py): the grid, derived seeds, the results file,
-resuming, interruption, worker-count independence and the Dask runner."""
+"""Sweeps (aira_drake.evaluation.sweep_spec, systems.run.batch, scripts/sweep.py): the
+grid, derived and given seeds, the results file, resuming, interruption, worker-count
+independence and the Dask runner."""
 
 import dataclasses
 import os
@@ -12,16 +13,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from aira_drake.evaluation.results import (COLUMNS, ResultsFile, ResultsFileError,
+                                           format_row, load_results)
+from aira_drake.evaluation.sweep_spec import SweepSpec, expand
 from aira_drake.light import emitters
 from aira_drake.scenario import Scenario
+from aira_drake.scene.light_sources import scene_with_paper_source
 from aira_drake.scene.schema import SceneError, load_scene
-from systems.run.sweep import (SweepSpec, expand, load_results, run_sweep,
-                              scene_with_light_source)
-from aira_drake.evaluation.results import (COLUMNS, ResultsFile, ResultsFileError, format_row,
-                                      load_results as load_rows)
+from systems.run.batch import run_sweep
 
 REPO = Path(__file__).resolve().parents[2]
 HALL = str(REPO / "scenes" / "los_hall.yaml")
+LAMP_HALL = str(REPO / "scenes" / "los_hall_lamp.yaml")
 # Wall-clock columns differ between runs of the same episode; everything else may not.
 TIMING_COLUMNS = {"wall_time_s", "setup_time_s"}
 
@@ -69,6 +72,19 @@ def test_seeds_depend_on_the_parameters_only_not_on_order_or_the_rest_of_the_gri
     assert all(seeds[e.key] != e.scenario.seed for e in other_sweep)
 
 
+def test_given_seeds_are_used_as_they_are_one_replicate_each():
+    episodes = expand(tiny_spec(seeds=1, episode_seeds=[0, 7]))
+    assert [e.scenario.seed for e in episodes] == [0, 7, 0, 7]
+    assert [e.replicate for e in episodes] == [0, 1, 0, 1]
+    assert all(e.key.split("|")[-2] == f"seed={e.scenario.seed}" for e in episodes)
+    # Another seed list keeps the keys (and so the rows) of the seeds both hold.
+    more = expand(tiny_spec(seeds=1, episode_seeds=[7, 3]))
+    assert {e.key for e in episodes} & {e.key for e in more} == {
+        e.key for e in episodes if e.scenario.seed == 7}
+    with pytest.raises(SceneError, match="episode_seeds"):
+        expand(tiny_spec(seeds=2, episode_seeds=[1]))
+
+
 def test_a_changed_base_setting_makes_new_keys_but_keeps_the_seeds():
     short, longer = expand(tiny_spec()), expand(
         tiny_spec(scenario=Scenario(scene_file=HALL, rig="arpd3", duration_s=20.0)))
@@ -98,15 +114,23 @@ def test_a_bad_spec_raises_an_error_naming_the_file_and_key(tmp_path, yaml_text,
     assert str(spec_file) in message and f"{key}:" in message and words in message, message
 
 
-def test_light_source_axis_swaps_the_pattern_of_every_emitter():
+def test_a_light_source_swaps_the_pattern_of_the_landing_light_only():
     hall = load_scene(HALL)
-    swapped = scene_with_light_source(hall, "vcsel_no_lens")
+    swapped = scene_with_paper_source(hall, "vcsel_no_lens")
     (bulb,), (vcsel,) = emitters.emitters_from_scene(hall), emitters.emitters_from_scene(swapped)
     assert hall.emitters[0].pattern.name == "ir_bulb"  # the input is not mutated
-    assert swapped.emitters[0].position == hall.emitters[0].position
+    assert swapped.emitters[0] == dataclasses.replace(hall.emitters[0],
+                                                      pattern=swapped.emitters[0].pattern)
     # The no-lens VCSEL is a donut: dark on its axis, where the bulb is brightest.
     on_axis = np.array([[0.0, 0.0, 1.0]])
     assert vcsel.intensity_w_sr(on_axis)[0] < 0.5 * bulb.intensity_w_sr(on_axis)[0]
+    # A second light (the lamp) is not the landing light: it keeps its own pattern.
+    lamp_hall = load_scene(LAMP_HALL)
+    lamp_swapped = scene_with_paper_source(lamp_hall, "vcsel_lens1")
+    assert lamp_swapped.emitters[0].pattern.name == "vcsel_lens1"
+    assert lamp_swapped.emitters[1] == lamp_hall.emitters[1]
+    with pytest.raises(ValueError, match="unknown light source"):
+        scene_with_paper_source(hall, "laser")
 
 
 # ------------------------------------------------------------------ the results file
@@ -132,17 +156,17 @@ def test_rows_round_trip_with_types_and_an_unterminated_tail_is_cut_not_counted(
         assert results.keys == set()
         results.append(first)
         results.append(a_row("b", crash_point_m=[1.0, 2.0, 0.5], outcome="crashed"))
-    assert load_rows(path) == [first, a_row("b", crash_point_m=[1.0, 2.0, 0.5],
+    assert load_results(path) == [first, a_row("b", crash_point_m=[1.0, 2.0, 0.5],
                                             outcome="crashed")]
     complete = path.read_bytes()
     half = format_row(a_row("c"))[:40]
     path.write_bytes(complete + half.encode())  # a kill in the middle of a write
-    assert [r["key"] for r in load_rows(path)] == ["a", "b"]
+    assert [r["key"] for r in load_results(path)] == ["a", "b"]
     with ResultsFile(path) as results:
         assert results.keys == {"a", "b"}
         assert path.read_bytes() == complete
         results.append(a_row("c"))
-    assert [r["key"] for r in load_rows(path)] == ["a", "b", "c"]
+    assert [r["key"] for r in load_results(path)] == ["a", "b", "c"]
 
 
 def test_a_results_file_is_locked_and_foreign_columns_are_refused(tmp_path):
@@ -273,10 +297,10 @@ def test_a_failing_episode_is_reported_not_appended_and_the_others_still_run(tmp
 
 
 def test_a_worker_builds_the_scene_with_the_swept_light_source():
-    from systems.run.sweep import _prepared
+    from systems.run.batch import prepared_scene
 
     (episode,) = expand(tiny_spec(starts=[[0.5, 0.0, 1.1]], seeds=1,
                                   light_sources=["vcsel_lens2"]))
-    scene, geometry, reflections = _prepared(episode.scenario, episode.light_source)
+    scene, geometry, reflections = prepared_scene(episode.scenario, episode.light_source)
     assert [e.pattern.name for e in scene.emitters] == ["vcsel_lens2"]
     assert reflections is None  # the base scenario has no reflection bounces

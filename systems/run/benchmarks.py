@@ -1,0 +1,204 @@
+"""Benchmarks behind ``scripts/bench.py`` (``make bench``).
+
+1. Real-time factor of the default landing (scenes/scenarios/default_landing.yaml, the
+   `make demo` scenario): median and range of simulated seconds per wall second over
+   the repeats, the simulation loop timed alone, set-up separately.
+2. The same for an NLOS episode: the door scene (nlos_env4), AIRA rig, 3 reflection
+   bounces.
+3. The camera baseline (rig apriltag: Drake-rendered 320 x 240 camera at 15 Hz, AprilTag
+   detection) landing from inside the camera's view, target >= 2x real time.
+4. The reflections' per-scene precomputation for nlos_env4 into an empty cache, and the
+   error of the fast (cached irradiance volume) gather against the brute-force gather
+   over every patch at random receivers.
+5. Batch throughput (systems.run.batch): episodes per minute of a fixed 18-episode LOS
+   sweep on 1 and on 2 worker processes, on all the cores the process may use,
+   worker start-up included.
+"""
+
+import dataclasses
+import json
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from aira_drake.evaluation.sweep_spec import SweepSpec
+from aira_drake.light import emitters
+from aira_drake.light.reflections.model import ReflectionModel, ReflectionSettings
+from aira_drake.paths import REPO_ROOT
+from aira_drake.scenario import Scenario, load_scenario
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.scene.schema import load_scene, point_inside_box
+from systems.run.batch import run_sweep
+from systems.run.episode_runner import run_episode
+
+DEFAULT_LANDING_FILE = REPO_ROOT / "scenes" / "scenarios" / "default_landing.yaml"
+HALL_SCENE = REPO_ROOT / "scenes" / "los_hall.yaml"
+DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"
+
+
+def default_landing_scenario(seed: int) -> Scenario:
+    """The `make demo` landing (AIRA rig, los_hall, 3 m away at 1.1 m) with a seed."""
+    return dataclasses.replace(load_scenario(DEFAULT_LANDING_FILE), seed=seed)
+
+
+def bench_default_landing(repeats: int) -> dict:
+    runs = [run_episode(default_landing_scenario(seed=1 + i)) for i in range(repeats)]
+    return _episode_stats("default landing (aira, los_hall, 3 m, 1.1 m)", runs)
+
+
+def bench_nlos_episode(repeats: int) -> dict:
+    runs = [run_episode(Scenario(scene_file=str(DOOR_SCENE), rig="aira", start_name="south",
+                                 seed=1 + i, reflection_bounces=3, duration_s=150.0))
+            for i in range(repeats)]
+    return _episode_stats("NLOS episode (aira, nlos_env4 door, start south, 3 bounces)", runs)
+
+
+def bench_apriltag_landing(repeats: int) -> dict:
+    runs = [run_episode(Scenario(scene_file=str(HALL_SCENE), rig="apriltag",
+                                 start=[0.35, -0.2, 1.1], start_yaw_deg=40.0, seed=1 + i,
+                                 duration_s=30.0))
+            for i in range(repeats)]
+    return _episode_stats("camera baseline (apriltag, los_hall, 0.4 m, 1.1 m)", runs)
+
+
+def bench_reflections(num_receivers: int = 30) -> dict:
+    scene = load_scene(DOOR_SCENE)
+    geometry = SceneGeometry.from_scene(scene)
+    sources = emitters.emitters_from_scene(scene)
+    with tempfile.TemporaryDirectory() as cache:
+        start = time.perf_counter()
+        model = ReflectionModel.build(geometry, sources, ReflectionSettings(bounces=3),
+                                      cache_dir=cache)
+        build_s = time.perf_counter() - start
+    rng = np.random.default_rng(0)
+    lo, hi = np.array(scene.room.min) + 0.3, np.array(scene.room.max) - 0.3
+    points = rng.uniform(lo, hi, (num_receivers * 3, 3))
+    points = points[[not any(point_inside_box(b, p) for b in scene.boxes) for p in points]]
+    points = points[:num_receivers]
+    normals = rng.normal(size=points.shape)
+    fast = model.reflected_irradiance(points, normals).sum(axis=0)
+    start = time.perf_counter()
+    reference = model.reflected_irradiance_reference(points, normals).sum(axis=0)
+    reference_s = (time.perf_counter() - start) / len(points)
+    start = time.perf_counter()
+    for _ in range(200):
+        model.reflected_irradiance(points[:3], normals[:3])
+    fast_s = (time.perf_counter() - start) / 200
+    rel = (fast - reference) / np.maximum(np.abs(reference), 1e-12)
+    return {"name": "reflections, nlos_env4, 3 bounces", "build_s": round(build_s, 1),
+            "fast_gather_3_receivers_us": round(fast_s * 1e6, 1),
+            "reference_gather_per_receiver_ms": round(reference_s * 1e3, 2),
+            "fast_vs_reference_rms_rel_error": round(float(np.sqrt(np.mean(rel**2))), 4),
+            "fast_vs_reference_max_rel_error": round(float(np.max(np.abs(rel))), 4),
+            "receivers": len(points)}
+
+
+def sweep_bench_spec() -> SweepSpec:
+    """18 LOS episodes: AIRA and ArPD-3 from three named starts, three seeds each."""
+    return SweepSpec(scenario_file=str(DEFAULT_LANDING_FILE), rigs=["aira", "arpd3"],
+                     start_names=["near_0_5m", "one_m", "three_m"], seeds=3, sweep_seed=1)
+
+
+def bench_sweep(workers_list=(1, 2)) -> dict:
+    rates, outcomes, cpu = {}, {}, {}
+    load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    for workers in workers_list:
+        cpu_before = _children_cpu_s()
+        with tempfile.TemporaryDirectory() as out:
+            summary = run_sweep(sweep_bench_spec(), Path(out) / "bench.csv", workers=workers,
+                                progress=False)
+        if summary.failed:
+            raise RuntimeError(f"sweep bench: {summary.failed[0][1]}")
+        rates[workers] = summary.episodes_per_minute
+        outcomes[workers] = summary.outcomes
+        # CPU seconds of the (joined) workers, start-up included: what the sweep costs
+        # whatever else runs on the machine.
+        cpu[workers] = (_children_cpu_s() - cpu_before) / summary.ran
+    result = {"name": f"sweep, {summary.total} LOS episodes (aira + arpd3, 3 starts, 3 seeds)",
+              "episodes": summary.total, "cores": len(os.sched_getaffinity(0))
+              if hasattr(os, "sched_getaffinity") else os.cpu_count(),
+              "episodes_per_minute": {w: round(r, 1) for w, r in rates.items()},
+              "worker_cpu_s_per_episode": {w: round(c, 2) for w, c in cpu.items()},
+              "outcomes": outcomes[workers_list[-1]],
+              # Other processes on the cores make the ratio meaningless: say how busy.
+              "load_average_1min_before": load_before}
+    if 1 in rates and 2 in rates:
+        result["speedup_2_over_1"] = round(rates[2] / rates[1], 2)
+    return result
+
+
+def _children_cpu_s() -> float:
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _episode_stats(name, runs) -> dict:
+    factors = [r.real_time_factor for r in runs]
+    return {
+        "name": name,
+        "repeats": len(runs),
+        "outcomes": [r.outcome for r in runs],
+        "sim_time_s": [round(r.sim_time_s, 2) for r in runs],
+        "wall_time_s": [round(r.wall_time_s, 3) for r in runs],
+        "setup_time_s_median": round(statistics.median(r.setup_time_s for r in runs), 3),
+        "real_time_factor_median": round(statistics.median(factors), 1),
+        "real_time_factor_min": round(min(factors), 1),
+        "real_time_factor_max": round(max(factors), 1),
+    }
+
+
+def sweep_line(r: dict) -> str:
+    rates = r["episodes_per_minute"]
+    load = r["load_average_1min_before"]
+    return (f"{r['name']} on {r['cores']} cores: "
+            + ", ".join(f"{rate} episodes/min on {w} worker{'s' if w > 1 else ''}"
+                        for w, rate in rates.items())
+            + f" (2 / 1 workers: {r.get('speedup_2_over_1')}x), outcomes {r['outcomes']}, "
+            f"load average before {'n/a' if load is None else f'{load:.1f}'}; worker CPU "
+            f"per episode {r['worker_cpu_s_per_episode']} s")
+
+
+def episode_line(r: dict) -> str:
+    return (f"{r['name']}: {r['real_time_factor_median']}x real time (median of "
+            f"{r['repeats']}, range {r['real_time_factor_min']}-"
+            f"{r['real_time_factor_max']}), set-up {r['setup_time_s_median']} s, "
+            f"outcomes {r['outcomes']}")
+
+
+def reflections_line(r: dict) -> str:
+    return (f"{r['name']}: precompute {r['build_s']} s, fast gather "
+            f"{r['fast_gather_3_receivers_us']} us per 3 receivers, brute force "
+            f"{r['reference_gather_per_receiver_ms']} ms per receiver; fast vs brute force "
+            f"over {r['receivers']} random receivers: rms "
+            f"{r['fast_vs_reference_rms_rel_error']:.1%}, max "
+            f"{r['fast_vs_reference_max_rel_error']:.1%} of the reflected light")
+
+
+def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False, one_core: bool = True,
+                   json_path=None, log=print) -> list[dict]:
+    """Runs the benchmarks (module docstring), logging one line each; returns their
+    results (also written to json_path when given).
+
+    The sweep runs first, on every core this process may use (its workers inherit the
+    affinity); then, with one_core, the process is pinned to one core.
+    """
+    results = [bench_sweep()]
+    log(sweep_line(results[0]))
+    if not sweep_only:
+        if one_core and hasattr(os, "sched_setaffinity"):
+            os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        for bench in (bench_default_landing, bench_nlos_episode, bench_apriltag_landing):
+            results.append(bench(repeats))
+            log(episode_line(results[-1]))
+        results.append(bench_reflections())
+        log(reflections_line(results[-1]))
+    if json_path:
+        with open(json_path, "w") as f:
+            json.dump(results, f, indent=2)
+    return results
