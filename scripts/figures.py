@@ -1,4 +1,5 @@
-"""Redraws the paper figures (PNG, one per figure) of a results directory.
+"""Redraws the paper figures (PNG, one per figure) of a results directory, from its
+files alone (no episode is flown).
 
     python scripts/figures.py results/paper-quick
 """
@@ -6,9 +7,8 @@
 import argparse
 import sys
 
-
-from aira_drake.evaluation.paper.report import make_figures
-from systems.run.paper import grid_for_results
+from aira_drake.evaluation.paper.figures import make_figures
+from aira_drake.evaluation.paper.results_dir import grid_for_results
 
 
 def main(argv=None) -> int:

@@ -5,18 +5,18 @@
     python scripts/paper.py --grid scenes/paper/quick.yaml --out out/p --only los,range
 
 Stages run in order: light, light_field, num_pd, directions, los, range, nlos,
-trajectories, figures, report. Episodes append to CSV files under the output
-directory, so an interrupted run resumes where it stopped.
+trajectories, figures, report. Each experiment is a sweep appending to a CSV under
+the output directory, so an interrupted run resumes where it stopped.
 """
 
 import argparse
 import sys
 import time
 
-
-from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid, named_grid
-from systems.run.paper import STAGES, run_paper
+from aira_drake.evaluation.paper.grids import named_grid
+from aira_drake.evaluation.results import ResultsFileError
 from aira_drake.scene.schema import SceneError
+from systems.run.paper import STAGES, PaperRunError, parse_stages, run_paper_command
 
 
 def main(argv=None) -> int:
@@ -29,30 +29,35 @@ def main(argv=None) -> int:
                         "or results/paper)")
     parser.add_argument("--only", help="comma-separated stages: " + ", ".join(STAGES))
     parser.add_argument("--workers", type=int, help="episode processes (default: the grid's)")
+    parser.add_argument("--dask-scheduler", metavar="ADDRESS",
+                        help="run the episodes on this Dask scheduler (tcp://host:8786)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    grid_file = named_grid("quick" if args.quick else "full") if not args.grid else args.grid
-    default_out = "results/paper-quick" if args.quick else "results/paper"
-    out = args.out or default_out
-    stages = STAGES if not args.only else tuple(s.strip() for s in args.only.split(","))
-    unknown = [s for s in stages if s not in STAGES]
-    if unknown:
-        parser.error(f"unknown stage(s) {unknown}; known: {', '.join(STAGES)}")
     try:
-        grid = load_grid(grid_file)
-    except SceneError as e:
+        stages = parse_stages(args.only)
+    except ValueError as e:
+        parser.error(str(e))
+    grid_flag = "--quick" if args.quick else "--full" if args.full else ""
+    grid_file = args.grid or named_grid("quick" if args.quick else "full")
+    out = args.out or ("results/paper-quick" if args.quick else "results/paper")
+    start = time.perf_counter()
+    try:
+        manifest = run_paper_command(
+            grid_file, out, grid_flag=grid_flag, arguments=argv or sys.argv[1:],
+            stages=stages, workers=args.workers, dask_scheduler=args.dask_scheduler,
+            progress=not args.quiet)
+    except (SceneError, ResultsFileError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    try:
-        grid_name = str(grid_file.relative_to(REPO_ROOT))
-    except (AttributeError, ValueError):
-        grid_name = str(grid_file)
-    which_flag = "--quick" if args.quick else "--full" if args.full else f"--grid {grid_name}"
-    prefix = f"python scripts/paper.py {which_flag} --out {out}"
-    start = time.perf_counter()
-    run_paper(grid, out, stages=stages, workers=args.workers,
-              command=" ".join(["python scripts/paper.py", *(argv or sys.argv[1:])]),
-              grid_file=grid_name, command_prefix=prefix)
-    print(f"paper {grid.name}: {time.perf_counter() - start:.0f} s; wrote {out}/report.md")
+    except PaperRunError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"interrupted; the finished episodes are in {out}/episodes, run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    print(f"paper {manifest['grid']}: {time.perf_counter() - start:.0f} s; "
+          f"wrote {out}/report.md")
     return 0
 
 

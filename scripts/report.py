@@ -1,5 +1,5 @@
 """Writes report.md (paper against simulation, figures, sensing power) for a results
-directory.
+directory, from its files alone (no episode is flown).
 
     python scripts/report.py results/paper-quick
 """
@@ -7,9 +7,8 @@ directory.
 import argparse
 import sys
 
-
 from aira_drake.evaluation.paper.report import write_report
-from systems.run.paper import grid_for_results
+from aira_drake.evaluation.paper.results_dir import grid_for_results
 
 
 def main(argv=None) -> int:

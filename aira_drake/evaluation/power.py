@@ -6,7 +6,7 @@ vision-based methods".
 Every draw is current x supply voltage, each with its source and how solid it is
 (``basis``): "datasheet", "third-party measurement", or "estimate". Nothing here
 is simulated; the only simulated input is the fraction of time the servo moves, which
-systems.run.paper measures from an AIRA episode's tilt log.
+the paper report measures from a recorded AIRA episode's tilt log.
 """
 
 import dataclasses

@@ -10,10 +10,10 @@ from aira_drake.evaluation.paper import metrics as pm
 
 def row(x, y, outcome="landed", error=0.01, time=8.0, rig="arpd3", z=1.0, **kw):
     touch = outcome in pm.TOUCHDOWN_OUTCOMES
-    return dict(rig=rig, start_x=x, start_y=y, start_z=z, outcome=outcome,
+    return dict(rig=rig, start_x_m=x, start_y_m=y, start_z_m=z, outcome=outcome,
                 landing_error_m=error if touch else None,
-                landing_time_s=time if touch else None, final_x=kw.get("fx", 0.0),
-                final_y=kw.get("fy", 0.0), scene="s.yaml")
+                landing_time_s=time if touch else None, final_x_m=kw.get("fx", 0.0),
+                final_y_m=kw.get("fy", 0.0), scene="s.yaml")
 
 
 def range_rows(success_by_distance, trials=5):
@@ -33,6 +33,12 @@ def test_operating_range_is_the_last_reliable_distance_of_a_contiguous_run():
     assert pm.operating_range_m(rows, 0.6) == pytest.approx(5.0)
     assert pm.operating_range_m(range_rows({0.5: 2, 1.0: 5}), 0.8) == 0.0
     assert pm.operating_range_m([], 0.8) is None
+
+
+def test_operating_ranges_per_rig():
+    rows = range_rows({0.5: 5, 1.0: 2}) + [dict(r, rig="aira") for r in range_rows({0.5: 5})]
+    assert pm.operating_ranges(rows, 0.8) == {"arpd3": pytest.approx(0.5),
+                                              "aira": pytest.approx(0.5)}
 
 
 def test_success_by_distance_counts_trials_per_ground_distance():

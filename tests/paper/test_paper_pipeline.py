@@ -1,22 +1,41 @@
 """End to end: scripts/paper.py on a tiny grid (tests/data/paper_tiny.yaml) runs every
-stage, writes the eight figures and the report, and resumes without re-flying.
+stage, writes the eight figures and the report, and resumes without re-flying; the
+figures and the report are redrawn from the files alone.
 
 `make paper-quick` runs the same stages on scenes/paper/quick.yaml (minutes); this
 test keeps to about a dozen short episodes.
 """
 
+import dataclasses
 import json
 import subprocess
 import sys
 
 import pytest
 
-from systems.run import paper_episodes as pe
+from aira_drake.evaluation.paper import experiments as ex
+from aira_drake.evaluation.paper.figures import FIGURES
 from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid, named_grid
-from systems.run.paper import FIGURES
-from aira_drake.scene.schema import SceneError
+from aira_drake.evaluation.paper.results_dir import experiment_csv
+from aira_drake.evaluation.results import load_results
+from aira_drake.scene.schema import PaperSource, SceneError, load_scene
 
 TINY = "tests/data/paper_tiny.yaml"
+
+# Runs a script in this interpreter, then fails if it imported anything that runs
+# episodes (systems) or builds a Diagram (pydrake.systems).
+NO_DIAGRAM = """
+import runpy, sys
+sys.argv = sys.argv[1:]
+try:
+    runpy.run_path(sys.argv[0], run_name="__main__")
+except SystemExit as e:
+    if e.code:
+        raise
+loaded = [m for m in sys.modules if m.split(".")[0] == "systems"
+          or m.startswith("pydrake.systems")]
+sys.exit(f"imported {loaded}" if loaded else 0)
+"""
 
 
 def run(*args):
@@ -33,33 +52,72 @@ def test_tiny_grid_end_to_end_and_resume(tmp_path):
     report = (out / "report.md").read_text()
     assert "| fig | quantity | paper | simulated | ratio | verdict | reproduced by |" in report
     assert f"python scripts/paper.py --grid {TINY} --out {out} --only los" in report
-    rows = pe.load_rows(pe.experiment_csv(out, "los"))
+    rows = load_results(experiment_csv(out, "los"))
     assert {r["rig"] for r in rows} == {"arpd3", "aira"}
     assert all(r["outcome"] in ("landed", "off_pad", "timeout", "lost", "crashed")
                for r in rows)
+    light_field = load_results(experiment_csv(out, "light_field"))
+    assert sorted(r["light_source"] for r in light_field) == ["ir_bulb", "vcsel_lens1"]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["grid_file"] == TINY
     # Resumes: every episode is on disk, so nothing is flown again.
     again = run("scripts/paper.py", "--grid", TINY, "--out", str(out), "--only",
-                "los,range,report")
+                "los,range,trajectories,report")
     assert again.returncode == 0, again.stderr[-3000:]
     assert "los: 2 episodes (0 run now)" in again.stdout
-    assert len(pe.load_rows(pe.experiment_csv(out, "los"))) == len(rows)
+    assert "trajectories: 0 re-flown" in again.stdout
+    assert len(load_results(experiment_csv(out, "los"))) == len(rows)
     (out / FIGURES[6]).unlink()
-    redraw = run("scripts/figures.py", str(out))
+    redraw = run("-c", NO_DIAGRAM, "scripts/figures.py", str(out))
     assert redraw.returncode == 0 and (out / FIGURES[6]).is_file(), redraw.stderr
-    assert run("scripts/report.py", str(out)).returncode == 0
+    report_again = run("-c", NO_DIAGRAM, "scripts/report.py", str(out))
+    assert report_again.returncode == 0, report_again.stderr
+
+
+def test_a_bad_stage_or_grid_exits_with_a_message(tmp_path):
+    proc = run("scripts/paper.py", "--grid", TINY, "--out", str(tmp_path), "--only", "lso")
+    assert proc.returncode == 2 and "unknown stage(s) ['lso']" in proc.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("los: {rigs: arpd3}\n")
+    proc = run("scripts/paper.py", "--grid", str(bad), "--out", str(tmp_path / "p"))
+    assert proc.returncode == 2 and "los.rigs" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 @pytest.mark.parametrize("name", ["quick", "full"])
-def test_the_paper_grids_load_and_expand(name, tmp_path):
+def test_the_paper_grids_load_and_expand(name):
     grid = load_grid(named_grid(name))
-    counts = {e: len(pe.experiment_specs(grid, e, tmp_path)) for e in pe.EXPERIMENTS}
+    counts = {e: len(ex.experiment_episodes(grid, e)) for e in ex.EXPERIMENTS}
     assert counts["light_field"] == (len(grid.light_field.sources)
                                      * grid.light_field.grid.points_per_side ** 2)
     assert counts["nlos"] == sum(len(e.starts) * len(e.seeds) for e in grid.nlos.envs)
     if name == "full":
         assert all(len(e.starts) * len(e.seeds) == 10 for e in grid.nlos.envs)
+
+
+def test_experiments_keep_the_seeds_and_starts_the_grid_names():
+    grid = load_grid(REPO_ROOT / TINY)
+    (nlos,) = ex.experiment_episodes(grid, "nlos")
+    env = grid.nlos.envs[0]
+    p_W = load_scene(REPO_ROOT / env.scene).starts[env.starts[0]]
+    assert nlos.scenario.seed == env.seeds[0] and nlos.start_name == env.starts[0]
+    assert nlos.scenario.start == p_W and nlos.scenario.reflection_bounces == 3
+    los = ex.experiment_episodes(grid, "los")
+    assert [e.scenario.seed for e in los] == grid.los.seeds * len(los)
+    assert all(e.scenario.duration_s == grid.los.duration_s for e in los)
+
+
+def test_a_light_source_episode_flies_the_hall_with_only_its_pattern_swapped():
+    from systems.run.batch import episode_scene
+
+    grid = load_grid(REPO_ROOT / TINY)
+    episodes = ex.experiment_episodes(grid, "light_field")
+    assert [e.light_source for e in episodes] == grid.light_field.sources
+    hall = load_scene(REPO_ROOT / grid.scene)
+    for episode in episodes:
+        expected = dataclasses.replace(hall, emitters=[dataclasses.replace(
+            hall.emitters[0], pattern=PaperSource(name=episode.light_source))])
+        assert episode_scene(episode.scenario, episode.light_source) == expected
 
 
 def test_a_bad_grid_names_the_key(tmp_path):
@@ -72,33 +130,30 @@ def test_a_bad_grid_names_the_key(tmp_path):
         load_grid(bad)
 
 
-def test_source_scene_files_swap_only_the_pattern(tmp_path):
-    from aira_drake.scene.schema import load_scene
-
-    base = REPO_ROOT / "scenes" / "los_hall.yaml"
-    path = pe.source_scene_file(base, "vcsel_lens2", tmp_path)
-    scene, original = load_scene(path), load_scene(base)
-    assert scene.emitters[0].pattern.name == "vcsel_lens2"
-    assert scene.emitters[0].position == original.emitters[0].position
-    assert pe.scene_source(path.name) == "vcsel_lens2"
-    assert pe.source_scene_file(base, "ir_bulb", tmp_path) == base
-    assert pe.scene_source(base.name) == "ir_bulb"
-
-
-def test_unknown_rigs_are_left_out_and_reported(tmp_path):
+def test_unknown_rigs_are_left_out_and_reported():
     grid = load_grid(REPO_ROOT / TINY)
     grid.los.rigs = ["arpd3", "no_such_rig"]
-    specs = pe.experiment_specs(grid, "los", tmp_path)
-    assert {s.scenario.rig for s in specs} == {"arpd3"}
-    assert "no_such_rig" in pe.unavailable_rigs(grid)
+    episodes = ex.experiment_episodes(grid, "los")
+    assert {e.scenario.rig for e in episodes} == {"arpd3"}
+    assert "no_such_rig" in ex.unavailable_rigs(grid)
+    grid.range.rigs = ["no_such_rig"]
+    assert ex.experiment_episodes(grid, "range") == []
 
 
-def test_camera_rigs_get_short_direction_probes_when_available(tmp_path):
+def test_camera_rigs_get_short_direction_probes_when_available():
     grid = load_grid(REPO_ROOT / TINY)
-    if not pe.rig_available("apriltag"):
-        assert pe.experiment_specs(grid, "directions", tmp_path) == []
+    if not ex.rig_available("apriltag"):
+        assert ex.experiment_episodes(grid, "directions") == []
     grid.directions.camera_rigs = ["arpd3"]  # any rig make_rig knows stands in here
-    specs = pe.experiment_specs(grid, "directions", tmp_path)
-    assert len(specs) == grid.directions.points_per_side ** 2 - 1  # not over the pad
-    assert all(s.scenario.duration_s == grid.directions.camera_probe_s for s in specs)
-    assert all(s.scenario.start[2] == grid.directions.height_m for s in specs)
+    episodes = ex.experiment_episodes(grid, "directions")
+    assert len(episodes) == grid.directions.points_per_side ** 2 - 1  # not over the pad
+    assert all(e.scenario.duration_s == grid.directions.camera_probe_s for e in episodes)
+    assert all(e.scenario.start[2] == grid.directions.height_m for e in episodes)
+
+
+def test_rows_are_read_in_the_grid_order_whatever_order_they_finished_in():
+    grid = load_grid(REPO_ROOT / TINY)
+    episodes = ex.experiment_episodes(grid, "range")
+    rows = [{"key": "not in the grid"}] + [{"key": e.key} for e in reversed(episodes)]
+    assert [r["key"] for r in ex.in_episode_order(rows, episodes)] == (
+        [e.key for e in episodes] + ["not in the grid"])

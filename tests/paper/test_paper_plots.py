@@ -11,16 +11,17 @@ from aira_drake.scene.schema import load_scene
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-def rows_for(rig, scene="los_hall.yaml", n=3, z=1.1):
+def rows_for(rig, scene="los_hall.yaml", n=3, z=1.1, light_source=""):
     rows, k = [], 0
     for y in np.linspace(0.2, 1.0, n):
         for x in np.linspace(0.2, 1.0, n):
             outcome = ("landed", "off_pad", "timeout")[k % 3]
             touch = outcome != "timeout"
-            rows.append(dict(rig=rig, scene=scene, start_x=x, start_y=y, start_z=z,
-                             outcome=outcome, landing_error_m=0.01 * k if touch else None,
+            rows.append(dict(rig=rig, scene=scene, light_source=light_source, start_x_m=x,
+                             start_y_m=y, start_z_m=z, outcome=outcome,
+                             landing_error_m=0.01 * k if touch else None,
                              landing_time_s=5.0 + k if touch else None,
-                             final_x=0.01 * k, final_y=-0.01 * k, final_z=0.1))
+                             final_x_m=0.01 * k, final_y_m=-0.01 * k, final_z_m=0.1))
             k += 1
     return rows
 
@@ -55,13 +56,14 @@ def light():
 
 
 def test_episode_figures_render(tmp_path):
-    lf = rows_for("arpd6") + rows_for("arpd6", scene="los_hall__vcsel_lens1.yaml")
+    lf = (rows_for("arpd6", light_source="ir_bulb")
+          + rows_for("arpd6", light_source="vcsel_lens1"))
     assert_png(pp.plot_light_field_comparison(lf, {"ir_bulb": [track()]}, tmp_path / "1.png"))
     npd = rows_for("arpd3") + rows_for("arpd16")
     assert_png(pp.plot_num_pd(npd, {"arpd3": [track("off_pad")]}, tmp_path / "2.png"))
     los = rows_for("arpd3", z=0.8) + rows_for("arpd3", z=1.2) + rows_for("aira")
     assert_png(pp.plot_los(los, tmp_path / "6.png", {"arpd3": 1.0}))
-    rng = [dict(r, start_x=d * math.cos(k), start_y=d * math.sin(k))
+    rng = [dict(r, start_x_m=d * math.cos(k), start_y_m=d * math.sin(k))
            for k, r in enumerate(rows_for("aira")) for d in (0.6,)]
     assert_png(pp.plot_operating_range(rng, tmp_path / "7.png", 0.8))
     scene = load_scene(REPO_ROOT / "scenes" / "nlos_env1.yaml")

@@ -5,23 +5,36 @@ import math
 
 import pytest
 
-from systems.run import paper_episodes as pe
 from aira_drake.evaluation.paper import metrics as pm
 from aira_drake.evaluation.paper.grids import REPO_ROOT, load_grid
 from aira_drake.evaluation.paper.report import simulated_quantities, write_report
+from aira_drake.evaluation.paper.results_dir import experiment_csv
+from aira_drake.evaluation.results import COLUMNS, ResultsFile
 
 GRID_FILE = "tests/data/paper_tiny.yaml"
 
 
 def make_row(experiment, rig, x, y, outcome, time_s, error_m, scene="los_hall.yaml", z=1.0):
     touch = outcome in pm.TOUCHDOWN_OUTCOMES
-    return {"key": f"{experiment}-{rig}-{x}-{y}-{outcome}-{time_s}", "experiment": experiment,
-            "scene": scene, "rig": rig, "start_x": x, "start_y": y, "start_z": z,
-            "start_yaw_deg": 0.0, "start_name": "", "seed": 0, "outcome": outcome,
-            "landing_error_m": error_m if touch else None,
-            "landing_time_s": time_s if touch else None, "sim_time_s": 20.0,
-            "wall_time_s": 1.0, "final_x": 0.0, "final_y": 0.0, "final_z": 0.1,
-            "final_leg_s": None, "los_jumps": 0}
+    row = dict.fromkeys(COLUMNS)
+    row.update({"key": f"{experiment}-{rig}-{x}-{y}-{outcome}-{time_s}", "scene": scene,
+                "light_source": "", "rig": rig, "vehicle": "palm", "start_name": "",
+                "start_x_m": x, "start_y_m": y, "start_z_m": z, "start_yaw_deg": 0.0,
+                "replicate": 0, "seed": 0, "duration_s": 60.0, "reflection_bounces": 0,
+                "outcome": outcome, "landing_error_m": error_m if touch else None,
+                "landing_time_s": time_s if touch else None, "sim_time_s": 20.0,
+                "wall_time_s": 1.0, "final_x_m": 0.0, "final_y_m": 0.0, "final_z_m": 0.1,
+                "los_jumps": 0, "los_jumps_s": [], "phases": []})
+    return row
+
+
+def write_rows(out_dir, experiment, rows):
+    """A fresh results file of the experiment holding these rows."""
+    path = experiment_csv(out_dir, experiment)
+    path.unlink(missing_ok=True)
+    with ResultsFile(path) as results:
+        for row in rows:
+            results.append(row)
 
 
 @pytest.fixture
@@ -37,10 +50,10 @@ def by_key(quantities):
 def test_los_numbers_are_means_of_the_rows_within_the_operating_range(results):
     grid = load_grid(REPO_ROOT / GRID_FILE)
     # Range: ArPD3 lands reliably at 0.6 m, not at 2 m.
-    pe.write_rows(pe.experiment_csv(results, "range"), [
+    write_rows(results, "range", [
         make_row("range", "arpd3", 0.6, 0.0, "landed", 5.0, 0.01),
         make_row("range", "arpd3", 2.0, 0.0, "timeout", None, None)])
-    pe.write_rows(pe.experiment_csv(results, "los"), [
+    write_rows(results, "los", [
         make_row("los", "arpd3", 0.5, 0.0, "landed", 6.0, 0.02),
         make_row("los", "arpd3", 0.0, 0.4, "off_pad", 8.0, 0.20),
         make_row("los", "arpd3", 1.5, 0.0, "landed", 30.0, 0.50)])  # outside the range
@@ -53,7 +66,7 @@ def test_los_numbers_are_means_of_the_rows_within_the_operating_range(results):
     assert q["los_arpd6_time"].simulated is None
     assert q["los_arpd6_time"].verdict == "not available"
     # Other rows, other numbers: nothing is stored in the code.
-    pe.write_rows(pe.experiment_csv(results, "los"), [
+    write_rows(results, "los", [
         make_row("los", "arpd3", 0.5, 0.0, "landed", 21.3, 0.02)])
     q = by_key(simulated_quantities(grid, results, "cmd"))
     assert q["los_arpd3_time"].ratio == pytest.approx(3.0)
@@ -62,10 +75,10 @@ def test_los_numbers_are_means_of_the_rows_within_the_operating_range(results):
 
 def test_nlos_and_range_quantities(results):
     grid = load_grid(REPO_ROOT / GRID_FILE)
-    pe.write_rows(pe.experiment_csv(results, "nlos"), [
+    write_rows(results, "nlos", [
         make_row("nlos", "aira", 7.5, 1.0, "landed" if k < 3 else "crashed", 40.0, 0.01,
                  scene="nlos_env4.yaml") for k in range(4)])
-    pe.write_rows(pe.experiment_csv(results, "range"), [
+    write_rows(results, "range", [
         make_row("range", "aira", d, 0.0, "landed", 20.0, 0.01) for d in (1.0, 5.0)])
     q = by_key(simulated_quantities(grid, results, "cmd"))
     assert q["nlos_env4"].simulated == pytest.approx(7.5)  # 3 of 4, per 10 runs
@@ -76,7 +89,7 @@ def test_nlos_and_range_quantities(results):
 
 def test_report_markdown_has_the_table_and_says_what_is_missing(results):
     grid = load_grid(REPO_ROOT / GRID_FILE)
-    pe.write_rows(pe.experiment_csv(results, "los"), [
+    write_rows(results, "los", [
         make_row("los", "arpd3", 0.5, 0.0, "landed", 7.1, 0.092)])
     text = write_report(grid, results).read_text()
     assert "| fig | quantity | paper | simulated | ratio | verdict | reproduced by |" in text

@@ -6,8 +6,9 @@ rigs, light sources, seeds, distances. ``scenes/paper/full.yaml`` is the full gr
 (target: at most 10 minutes). Paths inside a grid file are relative to the repository
 root. Which paper section each experiment reproduces is said on its class.
 
-Nothing here runs anything; systems.run.paper_episodes expands the episode experiments
-into scenarios and aira_drake.evaluation.paper.light computes the light-only figures.
+Nothing here runs anything; aira_drake.evaluation.paper.experiments turns the episode
+experiments into sweeps and aira_drake.evaluation.paper.light computes the light-only
+figures.
 """
 
 import dataclasses

@@ -7,6 +7,8 @@
   figure "sweeping_pds"), and how well a noisy sweep finds the light's azimuth.
 - ``arpd_direction_field``: figure 5, the paper's ArPD vector from noisy readings on a
   grid at 1 m (paper figure "eval_story").
+- ``light_results``: all of them for a paper grid, as the JSON-ready dict that
+  ``light.json`` of a results directory holds.
 
 Free field: the scene's station and emitters without the room (walls would block the
 far yaw-sweep distances; in the hall they change nothing nearer than the walls, as
@@ -20,6 +22,7 @@ import math
 
 import numpy as np
 
+from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
 from aira_drake.light import emitters as emitters_mod
 from aira_drake.guidance import light_estimates
 from aira_drake.sensing import photodiode
@@ -27,7 +30,7 @@ from aira_drake.guidance import rigs
 from aira_drake.frames import wrap_angle
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.light.light_field import map_center_W
-from aira_drake.scene.schema import Scene
+from aira_drake.scene.schema import Scene, load_scene
 from aira_drake.light.direct import direct_irradiance
 
 
@@ -193,3 +196,51 @@ def arpd_direction_field(field: FreeField, rig_name: str, points_xy, height_m: f
                 directions[k, j] = v / norm
                 errors[k, j] = abs(wrap_angle(math.atan2(v[1], v[0]) - truth_angle[j]))
     return directions, errors
+
+
+def light_results(grid: PaperGrid) -> dict:
+    """Figures 3, 4 and the photodiode half of 5, as JSON-ready lists."""
+    field = FreeField.from_scene(load_scene(repo_path(grid.scene)))
+    t = grid.tilt
+    tilts = np.radians(np.arange(0.0, 90.0 + 1e-9, t.tilt_step_deg))
+    best_d = np.arange(t.best_tilt_step_m, t.best_tilt_max_m + 1e-9, t.best_tilt_step_m)
+    best = best_tilt_rad(field, best_d, t.height_m)
+    side_beyond, down_within = tilt_crossovers_m(best_d, best)
+    y = grid.yaw
+    yaws = np.linspace(0.0, 2.0 * math.pi, 181)
+    rng = np.random.default_rng(y.seed)
+    rms = {}
+    for key, tilt in (("side", 0.0), ("down", 0.5 * math.pi)):
+        errors = yaw_direction_errors(field, y.range_distances_m, y.height_m, tilt,
+                                      y.samples_per_turn, y.trials, rng)
+        rms[key] = np.sqrt(np.mean(errors**2, axis=1))
+    bands = {k: accurate_band_m(y.range_distances_m, v, math.radians(y.accurate_deg))
+             for k, v in rms.items()}
+    d = grid.directions
+    s = np.linspace(-d.extent_m, d.extent_m, d.points_per_side)
+    pts = np.array([[a, b] for b in s for a in s if math.hypot(a, b) > 0.05])
+    rng = np.random.default_rng(d.seed)
+    rigs_out = {}
+    for rig in d.rigs:
+        dirs, err = arpd_direction_field(field, rig, pts, d.height_m, d.trials,
+                                         d.samples_averaged, rng)
+        rigs_out[rig] = {"directions_first_trial": np.nan_to_num(dirs[0]).tolist(),
+                         "errors_deg": np.degrees(err).tolist()}
+    return {
+        "tilt": {"height_m": t.height_m, "distances_m": list(t.distances_m),
+                 "tilts_deg": np.degrees(tilts).tolist(),
+                 "readings_v": tilt_sweep(field, t.distances_m, t.height_m, tilts).tolist(),
+                 "best_distances_m": best_d.tolist(), "best_tilt_deg": np.degrees(best).tolist(),
+                 "side_beyond_m": side_beyond, "down_within_m": down_within},
+        "yaw": {"height_m": y.height_m, "distances_m": list(y.distances_m),
+                "yaws_deg": np.degrees(yaws).tolist(),
+                "side_v": yaw_sweep(field, y.distances_m, y.height_m, 0.0, yaws).tolist(),
+                "down_v": yaw_sweep(field, y.distances_m, y.height_m, 0.5 * math.pi,
+                                    yaws).tolist(),
+                "range_distances_m": list(y.range_distances_m),
+                "side_rms_deg": np.degrees(rms["side"]).tolist(),
+                "down_rms_deg": np.degrees(rms["down"]).tolist(),
+                "accurate_deg": y.accurate_deg, "side_band_m": bands["side"],
+                "down_band_m": bands["down"]},
+        "directions": {"height_m": d.height_m, "points_xy": pts.tolist(), "rigs": rigs_out},
+    }

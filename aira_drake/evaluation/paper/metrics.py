@@ -1,5 +1,5 @@
 """Metrics of the paper figures as pure functions of episode rows (dicts, one per
-episode, as systems.run.paper_episodes.load_rows or the sweep's load_results return).
+episode, with the columns of aira_drake.evaluation.results, as load_results returns).
 
 Conventions: a *touchdown* is an episode that came to rest (``landed`` on the pad or
 ``off_pad``); it has a landing error and time. A *success* is ``landed`` (on the 20 x
@@ -23,7 +23,7 @@ def is_success(row) -> bool:
 
 
 def ground_distance_m(row, center_xy=(0.0, 0.0)) -> float:
-    return math.hypot(row["start_x"] - center_xy[0], row["start_y"] - center_xy[1])
+    return math.hypot(row["start_x_m"] - center_xy[0], row["start_y_m"] - center_xy[1])
 
 
 def group_by(rows, column) -> dict:
@@ -78,6 +78,12 @@ def operating_range_m(rows, reliable_fraction: float, center_xy=(0.0, 0.0)):
     return reach
 
 
+def operating_ranges(rows, reliable_fraction: float) -> dict:
+    """rig -> operating_range_m of its rows."""
+    return {rig: operating_range_m(r, reliable_fraction)
+            for rig, r in group_by(rows, "rig").items()}
+
+
 def rows_within(rows, max_distance_m, center_xy=(0.0, 0.0)):
     """Rows whose start lies within max_distance_m of the station (all if None)."""
     if max_distance_m is None:
@@ -88,15 +94,15 @@ def rows_within(rows, max_distance_m, center_xy=(0.0, 0.0)):
 def heat_map(rows, value):
     """(xs, ys, grid (len(ys), len(xs))) of value(row) averaged per start, NaN where
     value is None for every row at that start."""
-    xs = sorted({round(r["start_x"], 6) for r in rows})
-    ys = sorted({round(r["start_y"], 6) for r in rows})
+    xs = sorted({round(r["start_x_m"], 6) for r in rows})
+    ys = sorted({round(r["start_y_m"], 6) for r in rows})
     sums = np.zeros((len(ys), len(xs)))
     counts = np.zeros_like(sums)
     for r in rows:
         v = value(r)
         if v is None:
             continue
-        i, j = ys.index(round(r["start_y"], 6)), xs.index(round(r["start_x"], 6))
+        i, j = ys.index(round(r["start_y_m"], 6)), xs.index(round(r["start_x_m"], 6))
         sums[i, j] += v
         counts[i, j] += 1
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -111,10 +117,10 @@ def touchdown_value(column):
 def displacement_direction_error_rad(row, center_xy=(0.0, 0.0), min_move_m: float = 0.05):
     """Angle between where the drone went (start -> final, horizontal) and the
     direction to the station; None if it moved less than min_move_m."""
-    dx, dy = row["final_x"] - row["start_x"], row["final_y"] - row["start_y"]
+    dx, dy = row["final_x_m"] - row["start_x_m"], row["final_y_m"] - row["start_y_m"]
     if math.hypot(dx, dy) < min_move_m:
         return None
-    tx, ty = center_xy[0] - row["start_x"], center_xy[1] - row["start_y"]
+    tx, ty = center_xy[0] - row["start_x_m"], center_xy[1] - row["start_y_m"]
     a = math.atan2(dy, dx) - math.atan2(ty, tx)
     return abs((a + math.pi) % (2.0 * math.pi) - math.pi)
 

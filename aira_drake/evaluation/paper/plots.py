@@ -1,9 +1,10 @@
 """The paper figures as pure plotting functions: rows (and light results) in, PNG out.
 
-Each ``plot_*`` takes the episode rows of one experiment (dicts as load_rows returns),
-the example trajectories ({"p": (3, T) m, "outcome": str, "rig": str, "scene": str})
-and/or the light results (systems.run.paper.light_results), writes one PNG with
-matplotlib's Agg backend and returns its path. Nothing here simulates.
+Each ``plot_*`` takes the episode rows of one experiment (dicts as
+aira_drake.evaluation.results.load_results returns), the example trajectories
+({"p": (3, T) m, "outcome": str, "rig": str, "scene": str}) and/or the light results
+(aira_drake.evaluation.paper.light.light_results), writes one PNG with matplotlib's Agg
+backend and returns its path. Nothing here simulates.
 """
 
 import math
@@ -114,11 +115,7 @@ def _fmt(value, unit, scale=1.0, digits=1):
 
 def plot_light_field_comparison(rows, trajectories, path):
     """Figure 1: landing error and time heat maps and example paths per light source."""
-    from systems.run.paper_episodes import scene_source
-
-    groups = {}
-    for row in rows:
-        groups.setdefault(scene_source(row["scene"]), []).append(row)
+    groups = pm.group_by(rows, "light_source")
     return _grouped_maps(groups, trajectories, path,
                          "Light-field comparison, ArPD6 from one quadrant at 1.1 m")
 
@@ -222,11 +219,11 @@ def plot_directions(light, camera_rows, path, ranges_m=None):
         errs = []
         for row in rows:
             e = pm.displacement_direction_error_rad(row)
-            sx, sy = row["start_x"], row["start_y"]
+            sx, sy = row["start_x_m"], row["start_y_m"]
             if e is None:
                 ax.plot(sx, sy, "x", color="gray", ms=4)
                 continue
-            v = np.array([row["final_x"] - sx, row["final_y"] - sy])
+            v = np.array([row["final_x_m"] - sx, row["final_y_m"] - sy])
             v /= np.linalg.norm(v)
             ax.quiver(sx, sy, v[0], v[1], color=plt.get_cmap("coolwarm")(math.degrees(e) / 90),
                       scale=25)
@@ -266,13 +263,13 @@ def plot_los(rows, path, ranges_m=None):
         within = pm.rows_within(groups[name], (ranges_m or {}).get(name))
         touch = [r for r in within if pm.is_touchdown(r)]
         color = f"C{k}"
-        ax_s.plot([100 * r["final_x"] for r in touch], [100 * r["final_y"] for r in touch],
+        ax_s.plot([100 * r["final_x_m"] for r in touch], [100 * r["final_y_m"] for r in touch],
                   ".", color=color, label=name)
         v, f = pm.empirical_cdf([100 * r["landing_error_m"] for r in touch])
         if len(v):
             ax_c.plot(v, f, color=color, label=name)
         ax_t = axes[1, k]
-        for h, by_h in sorted(pm.group_by(touch, "start_z").items()):
+        for h, by_h in sorted(pm.group_by(touch, "start_z_m").items()):
             table = {}
             for r in by_h:
                 table.setdefault(round(pm.ground_distance_m(r), 3), []).append(

@@ -1,21 +1,20 @@
-"""The figures and the comparison report of a paper run (``scripts/figures.py``,
-``scripts/report.py``): every simulated number is computed here from the rows and
-light results on disk, never typed in.
+"""The comparison report of a paper run (``scripts/report.py``, and the ``report``
+stage of systems.run.paper): every simulated number is computed here from the rows and
+light results on disk (paper.results_dir), never typed in.
 """
 
 import dataclasses
 import datetime
-import json
 from pathlib import Path
 
-from systems.run import paper_episodes as pe
-from aira_drake.evaluation.paper import metrics as pm
-from aira_drake.evaluation.paper import plots as pp
 from aira_drake.evaluation import power
-from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
-from systems.run.paper import FIGURES, load_trajectories, operating_ranges
+from aira_drake.evaluation.paper import metrics as pm
+from aira_drake.evaluation.paper.experiments import unavailable_rigs
+from aira_drake.evaluation.paper.figures import FIGURES, operating_ranges
+from aira_drake.evaluation.paper.grids import PaperGrid
+from aira_drake.evaluation.paper.results_dir import (experiment_rows, load_light_results,
+                                                     load_trajectories, read_manifest)
 from aira_drake.evaluation.paper.values import PAPER_VALUES, PaperValue
-from aira_drake.scene.schema import load_scene
 
 AGREE_LOW, AGREE_HIGH = 0.67, 1.5  # sim / paper within this band: "agrees"
 MIN_COVERAGE = 0.5  # a mean time or error needs touchdowns in half the episodes
@@ -126,10 +125,6 @@ def _reason(key: str) -> str:
     return ""
 
 
-def _rows(out_dir, experiment):
-    return pe.load_rows(pe.experiment_csv(out_dir, experiment))
-
-
 def _servo_fraction(out_dir) -> tuple[float, str]:
     tracks = load_trajectories(out_dir, "los").get("aira", [])
     if not tracks:
@@ -141,18 +136,14 @@ def _servo_fraction(out_dir) -> tuple[float, str]:
 
 def simulated_quantities(grid: PaperGrid, out_dir, command_prefix: str) -> list[Quantity]:
     out = Path(out_dir)
-    light_path = out / "light.json"
-    light = json.loads(light_path.read_text()) if light_path.is_file() else None
-    lf = pm.group_by(_rows(out, "light_field"), "scene")
-    by_source = {}
-    for scene, rows in lf.items():
-        by_source.setdefault(pe.scene_source(scene), []).extend(rows)
+    light = load_light_results(out)
+    by_source = pm.group_by(experiment_rows(grid, out, "light_field"), "light_source")
     vcsel = [r for s, rows in by_source.items() if s != "ir_bulb" for r in rows]
-    npd = pm.group_by(_rows(out, "num_pd"), "rig")
-    los = pm.group_by(_rows(out, "los"), "rig")
+    npd = pm.group_by(experiment_rows(grid, out, "num_pd"), "rig")
+    los = pm.group_by(experiment_rows(grid, out, "los"), "rig")
     ranges = operating_ranges(grid, out)
-    nlos = pm.group_by(_rows(out, "nlos"), "scene")
-    unavailable = set(pe.unavailable_rigs(grid))
+    nlos = pm.group_by(experiment_rows(grid, out, "nlos"), "scene")
+    unavailable = set(unavailable_rigs(grid))
 
     def cmd(stage):
         return f"`{command_prefix} --only {stage}`"
@@ -234,41 +225,6 @@ def _num(value):
     return "—" if value is None else f"{value:.3g}"
 
 
-def make_figures(grid: PaperGrid, out_dir) -> list[Path]:
-    """Writes the eight PNGs that have data; returns their paths."""
-    out = Path(out_dir)
-    light_path = out / "light.json"
-    light = json.loads(light_path.read_text()) if light_path.is_file() else None
-    ranges = operating_ranges(grid, out)
-    written = []
-    rows = _rows(out, "light_field")
-    if rows:
-        written.append(pp.plot_light_field_comparison(
-            rows, load_trajectories(out, "light_field"), out / FIGURES[1]))
-    rows = _rows(out, "num_pd")
-    if rows:
-        written.append(pp.plot_num_pd(rows, load_trajectories(out, "num_pd"), out / FIGURES[2]))
-    if light is not None:
-        written.append(pp.plot_tilt_sweep(light, out / FIGURES[3]))
-        written.append(pp.plot_yaw_sweep(light, out / FIGURES[4]))
-        written.append(pp.plot_directions(light, _rows(out, "directions"), out / FIGURES[5],
-                                          ranges))
-    rows = _rows(out, "los")
-    if rows:
-        written.append(pp.plot_los(rows, out / FIGURES[6], ranges))
-    rows = _rows(out, "range")
-    if rows:
-        written.append(pp.plot_operating_range(rows, out / FIGURES[7],
-                                               grid.range.reliable_fraction))
-    rows = _rows(out, "nlos")
-    if rows:
-        scenes = {Path(env.scene).name: load_scene(repo_path(env.scene))
-                  for env in grid.nlos.envs}
-        written.append(pp.plot_nlos(rows, load_trajectories(out, "nlos"), scenes,
-                                    out / FIGURES[8]))
-    return written
-
-
 FIGURE_TEXT = {
     1: "Light-field comparison: ArPD6 from every start of one quadrant at 1.1 m, once per "
        "light source (heat maps: landing error, landing time; bottom: example paths).",
@@ -291,8 +247,7 @@ FIGURE_TEXT = {
 
 def write_report(grid: PaperGrid, out_dir) -> Path:
     out = Path(out_dir)
-    manifest_path = out / "manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+    manifest = read_manifest(out)
     prefix = manifest.get("command_prefix", f"python scripts/paper.py --grid {grid.name} "
                           f"--out {out}")
     quantities = simulated_quantities(grid, out, prefix)
