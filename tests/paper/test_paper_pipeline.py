@@ -8,6 +8,7 @@ test keeps to about a dozen short episodes.
 
 import dataclasses
 import json
+import shutil
 import subprocess
 import sys
 
@@ -43,10 +44,25 @@ def run(*args):
                           text=True, timeout=900)
 
 
-def test_tiny_grid_end_to_end_and_resume(tmp_path):
-    out = tmp_path / "paper"
+# Wall-clock columns differ between runs of the same episode; everything else may not.
+TIMING_COLUMNS = {"wall_time_s", "setup_time_s"}
+
+
+def comparable(rows) -> dict:
+    return {r["key"]: {k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """The tiny grid run through scripts/paper.py: its results directory."""
+    out = tmp_path_factory.mktemp("paper") / "tiny"
     first = run("scripts/paper.py", "--grid", TINY, "--out", str(out))
     assert first.returncode == 0, first.stderr[-3000:]
+    return out
+
+
+def test_tiny_grid_end_to_end_and_resume(tiny_run):
+    out = tiny_run
     for name in FIGURES.values():
         assert (out / name).stat().st_size > 5_000, name
     report = (out / "report.md").read_text()
@@ -72,6 +88,36 @@ def test_tiny_grid_end_to_end_and_resume(tmp_path):
     assert redraw.returncode == 0 and (out / FIGURES[6]).is_file(), redraw.stderr
     report_again = run("-c", NO_DIAGRAM, "scripts/report.py", str(out))
     assert report_again.returncode == 0, report_again.stderr
+
+
+def test_an_experiment_cut_mid_row_resumes_with_the_same_rows(tiny_run, tmp_path):
+    out = tmp_path / "cut"
+    shutil.copytree(tiny_run, out)
+    path = experiment_csv(out, "range")
+    complete = load_results(path)
+    lines = path.read_text().splitlines(keepends=True)
+    # Header and one row kept; the next half-written (a kill); the rest never started.
+    path.write_text("".join(lines[:2]) + lines[2][: len(lines[2]) // 2])
+    proc = run("scripts/paper.py", "--grid", TINY, "--out", str(out), "--only", "range")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"range: {len(complete)} episodes ({len(complete) - 1} run now)" in proc.stdout
+    assert path.read_text().startswith(lines[0] + lines[1])
+    assert comparable(load_results(path)) == comparable(complete)
+
+
+def test_an_experiment_on_dask_gives_the_same_rows(tiny_run, tmp_path):
+    import distributed  # in the test extra: CI runs this
+
+    from systems.run.paper import run_experiment
+
+    grid = load_grid(REPO_ROOT / TINY)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        summary = run_experiment(grid, tmp_path, "los", workers=2,
+                                 dask_scheduler=cluster.scheduler_address)
+    assert summary.ran == 2 and not summary.failed, summary.failed
+    assert comparable(load_results(experiment_csv(tmp_path, "los"))) == comparable(
+        load_results(experiment_csv(tiny_run, "los")))
 
 
 def test_a_bad_stage_or_grid_exits_with_a_message(tmp_path):
