@@ -8,4 +8,6 @@ from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENES_DIR = REPO_ROOT / "scenes"
+# The `make demo` landing, which the benchmarks time too.
+DEMO_SCENARIO_FILE = SCENES_DIR / "scenarios" / "default_landing.yaml"
 REFLECTIONS_CACHE_DIR = REPO_ROOT / ".cache" / "reflections"  # ignored by git

@@ -7,11 +7,9 @@ prints one summary line.
 
 import sys
 
-from aira_drake.paths import REPO_ROOT
+from aira_drake.paths import DEMO_SCENARIO_FILE, REPO_ROOT
 from aira_drake.scenario import load_scenario
 from systems.run.landing_job import run_landing_job
-
-DEMO_SCENARIO_FILE = REPO_ROOT / "scenes" / "scenarios" / "default_landing.yaml"
 
 
 def main() -> int:

@@ -29,7 +29,7 @@ from aira_drake.evaluation.sweep_spec import SweepSpec
 from aira_drake.light import emitters
 from aira_drake.light.reflections.model import ReflectionModel
 from aira_drake.light.reflections.settings import ReflectionSettings
-from aira_drake.paths import REPO_ROOT
+from aira_drake.paths import DEMO_SCENARIO_FILE, REPO_ROOT
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.loading import load_scene
@@ -37,14 +37,13 @@ from aira_drake.scene.placement import point_inside_box
 from systems.run.batch import run_sweep
 from systems.run.episode_runner import run_episode
 
-DEFAULT_LANDING_FILE = REPO_ROOT / "scenes" / "scenarios" / "default_landing.yaml"
 HALL_SCENE = REPO_ROOT / "scenes" / "los_hall.yaml"
 DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"
 
 
 def default_landing_scenario(seed: int) -> Scenario:
     """The `make demo` landing (AIRA rig, los_hall, 3 m away at 1.1 m) with a seed."""
-    return dataclasses.replace(load_scenario(DEFAULT_LANDING_FILE), seed=seed)
+    return dataclasses.replace(load_scenario(DEMO_SCENARIO_FILE), seed=seed)
 
 
 def bench_default_landing(repeats: int) -> dict:
@@ -101,7 +100,7 @@ def bench_reflections(num_receivers: int = 30) -> dict:
 
 def sweep_bench_spec() -> SweepSpec:
     """18 LOS episodes: AIRA and ArPD-3 from three named starts, three seeds each."""
-    return SweepSpec(scenario_file=str(DEFAULT_LANDING_FILE), rigs=["aira", "arpd3"],
+    return SweepSpec(scenario_file=str(DEMO_SCENARIO_FILE), rigs=["aira", "arpd3"],
                      start_names=["near_0_5m", "one_m", "three_m"], seeds=3, sweep_seed=1)
 
 

@@ -1,4 +1,4 @@
-# A tiny paper grid for the end-to-end test (tests/test_paper_pipeline.py): every stage
+# A tiny paper grid for the end-to-end test (tests/paper/test_paper_pipeline.py): every stage
 # and figure runs, on one or two episodes per experiment (~1 minute on 2 cores).
 name: tiny
 scene: scenes/los_hall.yaml
