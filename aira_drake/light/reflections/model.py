@@ -100,6 +100,8 @@ def receiver_to_points_visible(geometry: SceneGeometry, points_W, normals_W,
 def _hash_inputs(geometry: SceneGeometry, emitters, settings: ReflectionSettings,
                  scene_hash: str | None) -> str:
     h = hashlib.sha256()
+    # The package's name before it was split into aira_drake/light/reflections/: kept,
+    # so that caches written then are still found (their contents did not change).
     h.update(f"aira_drake.reflections v{CACHE_FORMAT_VERSION}".encode())
     h.update(json.dumps(dataclasses.asdict(settings), sort_keys=True).encode())
     h.update(np.ascontiguousarray(geometry.mesh.vertices, np.float64).tobytes())
