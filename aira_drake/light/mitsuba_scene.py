@@ -1,0 +1,490 @@
+"""A project scene in Mitsuba 3, the independent renderer the light transport is checked
+against, and a per-bounce irradiance receiver in it.
+
+Mitsuba (PyPI ``mitsuba``, variant ``scalar_rgb``, CPU) is imported inside the functions
+here, so the core imports without it. Everything is gray: every RGB channel carries the
+same broadband value, and a receiver reads W/m^2.
+
+The scene (:func:`mitsuba_scene_dict`):
+
+- the room's six faces as ``rectangle`` shapes whose normals face into the room, with
+  the floor, ceiling and wall reflectances (Mitsuba's ``diffuse`` BSDF is one-sided, so
+  the orientation matters: light arriving from behind a face is absorbed, as it is
+  behind our opaque surfaces);
+- boxes as ``cube`` shapes (outward normals), scaled to their size, yawed about z;
+- mesh obstacles as Mitsuba meshes built from the file (trimesh), posed by roll-pitch-
+  yaw and scale, inside-out files turned outward;
+- each emitter as a point source with the exact radiant intensity I(u) of the scene's
+  pattern, a Python emitter plugin (:func:`point_pattern_emitter`).
+
+Why a plugin: Mitsuba has no goniometric point source (``point`` is isotropic, ``spot``
+a smoothstep cone under 90 deg, ``projector`` a textured frustum). Our transport treats
+every source as a point, so the exact counterpart is a point source whose
+``sample_direction`` (what the path tracer's next-event estimation calls at every
+surface vertex) returns I(u) / d^2 towards the vertex, I evaluated in closed form. A
+delta source needs no direction sampling there, so nothing is tabulated or
+approximated on that path. (A tiny emissive disk is exact only for m = 1, and only to
+O((a/d)^2); it cannot carry the glass factor below.) ``sample_ray``, used only by
+light tracers, draws u from a piecewise-constant density in cos(theta) mixed with a
+uniform one and weights by I(u) / pdf(u), which is unbiased for any density that is
+positive wherever I is.
+
+The patterns: ``!Lambertian`` is written out here, I = (m + 1) / (2 pi) P cos^m
+(optics.md); ``!Tabulated`` is interpolated linearly in angle and normalised here with
+the exact segment integral; the paper sources (``!PaperSource``) use the project's own
+pattern definitions (aira_drake.light.emitters), which are their only definition.
+
+The station glass: our transport (aira_drake.light.direct, the reflections' bounce 0)
+multiplies a source-to-point leg by the glass transmittance where it crosses the pad
+rectangle, and leaves the glass out of the reflected legs and the optical mesh. Here
+the emitter multiplies its intensity by the same factor along every direction that
+crosses the pad's top face, and the glass is not a shape: the two treatments are the
+same by construction (the source lies below the glass, so a leg crosses the pad exactly
+when its direction does).
+
+The receiver (:func:`receiver_shape`): an ``irradiancemeter`` on a one-sided ``disk``
+of radius RECEIVER_RADIUS_M at the point, facing the normal: an ideal cosine receiver.
+The disk's mean irradiance differs from the point value by the curvature of the field
+over the disk, a relative O((a/L)^2) with L the distance to the nearest surface or
+source (>= 0.1 m for the receivers we compare): < 1e-4 for a = 1 mm. The disk's BSDF
+is black, so it also absorbs what falls on it: seen from 0.1 m it covers 3e-4 sr,
+negligible. aira_drake.evaluation.mitsuba_comparison renders it per bounce order.
+
+Frames: world W, z up, metres; irradiance W/m^2.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from aira_drake.light import emitters as emitters_mod
+from aira_drake.scene import schema as scene_mod
+
+MITSUBA_VARIANT = "scalar_rgb"
+
+# m, radius of the irradiance-meter disk (see the module docstring for the bias).
+RECEIVER_RADIUS_M = 1e-3
+
+# Sampler of the receiver renders: correlated multi-jittered sampling (Kensler 2013)
+# draws its values as a function of (seed, sample index, dimension), so renders of
+# different max_depth with one seed share their paths (see mitsuba_comparison), and a
+# seed permutes the strata independently. It rounds the sample count up to m x n
+# strata (5000 -> 5040). Measured on a point source above a plane, first bounce,
+# 4096 samples x 8 seeds: standard error 0.001 % against 0.36 % with `independent`.
+RECEIVER_SAMPLER = "multijitter"
+
+# sample_ray's direction density: bins in cos(theta), and the share of a uniform
+# density mixed in so that the density is positive wherever the intensity is.
+_SAMPLING_BINS = 2048
+_SAMPLING_UNIFORM_SHARE = 0.05
+
+
+def import_mitsuba():
+    """The mitsuba module with MITSUBA_VARIANT set (ImportError if not installed)."""
+    import mitsuba as mi
+
+    if mi.variant() != MITSUBA_VARIANT:
+        mi.set_variant(MITSUBA_VARIANT)
+    mi.set_log_level(mi.LogLevel.Error)  # not the sample-count rounding
+    return mi
+
+
+# ----------------------------------------------------------------------------------
+# Radiation patterns as scalar functions of cos(theta).
+# ----------------------------------------------------------------------------------
+
+
+def lambertian_intensity_per_watt(order: float):
+    """cos(theta) -> I / P = (m + 1) / (2 pi) cos^m(theta), 0 behind (optics.md)."""
+    m = float(order)
+    k = (m + 1.0) / (2.0 * math.pi)
+
+    def intensity(cos_theta: float) -> float:
+        return k * cos_theta**m if cos_theta > 0.0 else 0.0
+
+    return intensity
+
+
+def tabulated_intensity_per_watt(angles_deg, relative_intensity):
+    """cos(theta) -> I / P for a table linear in angle, 0 past its last angle.
+
+    On a segment I = a + b theta, and integral (a + b theta) sin(theta) dtheta =
+    -a cos(theta) + b (sin(theta) - theta cos(theta)): the normalisation
+    2 pi integral I sin(theta) dtheta = 1 is exact.
+    """
+    t = [math.radians(a) for a in angles_deg]
+    v = [float(x) for x in relative_intensity]
+    total = 0.0
+    for t0, t1, v0, v1 in zip(t[:-1], t[1:], v[:-1], v[1:]):
+        b = (v1 - v0) / (t1 - t0)
+        a = v0 - b * t0
+
+        def antiderivative(x, a=a, b=b):
+            return -a * math.cos(x) + b * (math.sin(x) - x * math.cos(x))
+
+        total += antiderivative(t1) - antiderivative(t0)
+    scale = 1.0 / (2.0 * math.pi * total)
+
+    def intensity(cos_theta: float) -> float:
+        theta = math.acos(min(1.0, max(-1.0, cos_theta)))
+        if theta > t[-1]:
+            return 0.0
+        i = min(max(bisect.bisect_right(t, theta) - 1, 0), len(t) - 2)
+        w = (theta - t[i]) / (t[i + 1] - t[i])
+        return scale * ((1.0 - w) * v[i] + w * v[i + 1])
+
+    return intensity
+
+
+def pattern_intensity_per_watt(pattern_config, point_emitter=None):
+    """cos(theta) -> I / P [W/sr / W] for a scene pattern: Lambertian and Tabulated
+    written out here; a PaperSource from `point_emitter` (emitters.PointEmitter), the
+    project's definition of the paper's light fields."""
+    if isinstance(pattern_config, scene_mod.Lambertian):
+        if pattern_config.order is not None:
+            order = float(pattern_config.order)
+        else:
+            phi = math.radians(pattern_config.half_power_angle_deg)
+            order = -math.log(2.0) / math.log(math.cos(phi))
+        return lambertian_intensity_per_watt(order)
+    if isinstance(pattern_config, scene_mod.Tabulated):
+        return tabulated_intensity_per_watt(pattern_config.angles_deg,
+                                            pattern_config.relative_intensity)
+    if point_emitter is None:
+        raise ValueError(f"pattern {pattern_config!r} needs its PointEmitter")
+    pattern = point_emitter.pattern
+
+    def intensity(cos_theta: float) -> float:
+        return float(pattern.intensity_per_watt_cos(np.array([cos_theta]))[0])
+
+    return intensity
+
+
+@dataclasses.dataclass(frozen=True)
+class GlassPad:
+    """The station's glass top face as a transmission factor on source directions."""
+
+    center_W: tuple  # (3,) m, centre of the top face
+    half_size: tuple  # (2,) m, half of pad_size along the pad's x and y
+    yaw_rad: float  # rad, pad rotation about z
+    transmittance: float  # in (0, 1]
+
+    @classmethod
+    def from_station(cls, station) -> "GlassPad | None":
+        if station is None:
+            return None
+        return cls(tuple(float(c) for c in station.position),
+                   (0.5 * station.pad_size[0], 0.5 * station.pad_size[1]),
+                   math.radians(station.yaw_deg), float(station.glass_transmittance))
+
+    def factor(self, p_W, u_W) -> float:
+        """Transmission along the ray p_W + t u_W, t >= 0 (1 if it misses the pad)."""
+        if u_W[2] == 0.0:
+            return 1.0
+        t = (self.center_W[2] - p_W[2]) / u_W[2]
+        if t < 0.0:
+            return 1.0
+        hx = p_W[0] + t * u_W[0] - self.center_W[0]
+        hy = p_W[1] + t * u_W[1] - self.center_W[1]
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        inside = (abs(c * hx + s * hy) <= self.half_size[0]
+                  and abs(-s * hx + c * hy) <= self.half_size[1])
+        return self.transmittance if inside else 1.0
+
+
+# ----------------------------------------------------------------------------------
+# The emitter plugin.
+# ----------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class PointPatternSource:
+    """What the plugin radiates: a point source with an axially symmetric pattern."""
+
+    p_WS: tuple  # (3,) m, source position
+    axis_W: tuple  # (3,) unit pattern axis
+    radiant_power_w: float  # W
+    intensity_per_watt: object  # cos(theta) -> I / P [W/sr / W]
+    glass: GlassPad | None = None  # the station glass above the source, if any
+
+    def intensity_w_sr(self, u_W) -> float:
+        """W/sr radiated along the unit direction u_W, glass included."""
+        c = u_W[0] * self.axis_W[0] + u_W[1] * self.axis_W[1] + u_W[2] * self.axis_W[2]
+        value = self.radiant_power_w * self.intensity_per_watt(c)
+        if value > 0.0 and self.glass is not None:
+            value *= self.glass.factor(self.p_WS, u_W)
+        return value
+
+
+def _frame(axis):
+    """Two unit vectors completing the unit `axis` to a right-handed frame."""
+    a = np.asarray(axis, float)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(helper, a)
+    t1 /= np.linalg.norm(t1)
+    return t1, np.cross(a, t1)
+
+
+@functools.cache
+def _emitter_class():
+    """The mi.Emitter subclass (defined once mitsuba is imported)."""
+    mi = import_mitsuba()
+
+    class PointPatternEmitter(mi.Emitter):
+        """Delta-position emitter radiating a PointPatternSource (see module doc)."""
+
+        def __init__(self, props, source: PointPatternSource):
+            super().__init__(props)
+            self.source = source
+            self.m_flags = mi.EmitterFlags.DeltaPosition
+            self.m_needs_sample_3 = False
+            self._p = mi.Point3f(*source.p_WS)
+            self._zero_n = mi.Normal3f(0.0)
+            self._zero_uv = mi.Point2f(0.0)
+            self._t1, self._t2 = _frame(source.axis_W)
+            self._build_sampler()
+
+        def _build_sampler(self):
+            edges = np.linspace(-1.0, 1.0, _SAMPLING_BINS + 1)
+            probe = np.linspace(-1.0, 1.0, 8 * _SAMPLING_BINS + 1)
+            values = np.array([self.source.radiant_power_w
+                               * self.source.intensity_per_watt(c) for c in probe])
+            per_bin = values.reshape(-1)[:-1].reshape(_SAMPLING_BINS, 8).max(axis=1)
+            per_bin = np.maximum(per_bin, values[8::8])
+            table = per_bin / per_bin.sum() if per_bin.sum() > 0 else np.full(
+                _SAMPLING_BINS, 1.0 / _SAMPLING_BINS)
+            alpha = _SAMPLING_UNIFORM_SHARE
+            self._bin_probability = (1.0 - alpha) * table + alpha / _SAMPLING_BINS
+            self._cdf = np.concatenate([[0.0], np.cumsum(self._bin_probability)])
+            self._cdf /= self._cdf[-1]
+            self._bin_width = edges[1] - edges[0]
+
+        # -- next-event estimation: the path tracer's only use of a delta emitter
+        def sample_direction(self, it, sample, active=True):
+            qx, qy, qz = it.p
+            sx, sy, sz = self.source.p_WS
+            dx, dy, dz = sx - qx, sy - qy, sz - qz
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = 1.0 / dist
+            u = (-dx * inv, -dy * inv, -dz * inv)  # leaving the source
+            value = self.source.intensity_w_sr(u) * inv * inv
+            ds = mi.DirectionSample3f(self._p, self._zero_n, self._zero_uv, it.time, 1.0,
+                                      True, mi.Vector3f(dx * inv, dy * inv, dz * inv),
+                                      dist, self)
+            return ds, mi.Color3f(value)
+
+        def pdf_direction(self, it, ds, active=True):
+            return 0.0
+
+        def eval_direction(self, it, ds, active=True):
+            return mi.Color3f(0.0)
+
+        def eval(self, si, active=True):
+            return mi.Color3f(0.0)  # a point is never hit
+
+        # -- light tracing
+        def sample_ray(self, time_, sample1, sample2, sample3, active=True):
+            u_W, pdf_sr = self._sample_unit_direction(sample2[0], sample2[1])
+            weight = self.source.intensity_w_sr(u_W) / pdf_sr
+            ray = mi.Ray3f(self._p, mi.Vector3f(*u_W), time_, mi.Color0f())
+            return ray, mi.Color3f(weight)
+
+        def _sample_unit_direction(self, xi_mu: float, xi_phi: float):
+            """(unit direction, density per steradian) from two uniform numbers."""
+            k = min(max(int(np.searchsorted(self._cdf, xi_mu, side="right")) - 1, 0),
+                    _SAMPLING_BINS - 1)
+            within = (xi_mu - self._cdf[k]) / max(self._cdf[k + 1] - self._cdf[k], 1e-300)
+            mu = -1.0 + (k + min(max(within, 0.0), 1.0)) * self._bin_width
+            phi = 2.0 * math.pi * xi_phi
+            s = math.sqrt(max(0.0, 1.0 - mu * mu))
+            a, t1, t2 = self.source.axis_W, self._t1, self._t2
+            u_W = tuple(mu * a[i] + s * (math.cos(phi) * t1[i] + math.sin(phi) * t2[i])
+                        for i in range(3))
+            pdf_sr = self._bin_probability[k] / self._bin_width / (2.0 * math.pi)
+            return u_W, pdf_sr
+
+        def sample_position(self, time_, sample, active=True):
+            ps = mi.PositionSample3f(self._p, mi.Normal3f(*self.source.axis_W),
+                                     self._zero_uv, time_, 1.0, True)
+            return ps, 1.0
+
+        def pdf_position(self, ps, active=True):
+            return 1.0
+
+        def sample_wavelengths(self, si, sample, active=True):
+            return mi.Color0f(), mi.Color3f(1.0)
+
+        def bbox(self):
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(*self.source.p_WS))
+
+        def traverse(self, callback):
+            pass
+
+        def to_string(self):
+            return (f"PointPatternEmitter[p={self.source.p_WS}, axis={self.source.axis_W}, "
+                    f"P={self.source.radiant_power_w} W]")
+
+    return PointPatternEmitter
+
+
+def point_pattern_emitter(source: PointPatternSource):
+    """A Mitsuba emitter object radiating `source` (goes into a scene dict as is)."""
+    mi = import_mitsuba()
+    return _emitter_class()(mi.Properties(), source)
+
+
+def sources_from_scene(scene: scene_mod.Scene) -> list[PointPatternSource]:
+    """One PointPatternSource per scene emitter, the station glass attached."""
+    glass = GlassPad.from_station(scene.station)
+    out = []
+    for config, point in zip(scene.emitters, emitters_mod.emitters_from_scene(scene)):
+        axis = np.asarray(config.direction, float)
+        axis /= np.linalg.norm(axis)
+        out.append(PointPatternSource(
+            tuple(float(x) for x in config.position), tuple(float(x) for x in axis),
+            float(config.radiant_power_w),
+            pattern_intensity_per_watt(config.pattern, point), glass))
+    return out
+
+
+# ----------------------------------------------------------------------------------
+# Geometry.
+# ----------------------------------------------------------------------------------
+
+
+def _transform(columns, origin):
+    """ScalarTransform4f with the given 3 column vectors and translation."""
+    mi = import_mitsuba()
+    m = np.eye(4)
+    m[:3, :3] = np.stack([np.asarray(c, float) for c in columns], axis=1)
+    m[:3, 3] = np.asarray(origin, float)
+    return mi.ScalarTransform4f(m.tolist())
+
+
+def _diffuse(reflectance: float) -> dict:
+    return {"type": "diffuse",
+            "reflectance": {"type": "rgb", "value": [float(reflectance)] * 3}}
+
+
+def _rectangle(center, half_u, half_v, normal, reflectance) -> dict:
+    """Mitsuba's rectangle ([-1, 1]^2 in z = 0, normal +z) mapped onto a face; its
+    normal follows the third column, `normal`."""
+    return {"type": "rectangle", "to_world": _transform([half_u, half_v, normal], center),
+            "bsdf": _diffuse(reflectance)}
+
+
+def _rotation_rpy_deg(rpy_deg) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll): extrinsic roll-pitch-yaw (Drake's convention)."""
+    r, p, y = (math.radians(a) for a in rpy_deg)
+    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def room_shapes(room) -> dict:
+    """The room's six inner faces, normals into the room."""
+    lo, hi = np.asarray(room.min, float), np.asarray(room.max, float)
+    c, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    rho = room.reflectance
+    e = np.eye(3)
+    shapes = {}
+    for k, axis in enumerate("xyz"):
+        i, j = (k + 1) % 3, (k + 2) % 3
+        for side, sign in (("min", 1.0), ("max", -1.0)):  # min face looks along +axis
+            center = c.copy()
+            center[k] = lo[k] if side == "min" else hi[k]
+            reflectance = rho.walls if k < 2 else (rho.floor if side == "min"
+                                                   else rho.ceiling)
+            shapes[f"room_{axis}{side}"] = _rectangle(center, h[i] * e[i], h[j] * e[j],
+                                                      sign * e[k], reflectance)
+    return shapes
+
+
+def box_shape(box) -> dict:
+    """Mitsuba's cube ([-1, 1]^3, outward normals) scaled, yawed and placed."""
+    R = _rotation_rpy_deg([0.0, 0.0, box.yaw_deg])
+    half = 0.5 * np.asarray(box.size, float)
+    return {"type": "cube", "to_world": _transform([R[:, i] * half[i] for i in range(3)],
+                                                   box.center),
+            "bsdf": _diffuse(box.reflectance)}
+
+
+def mesh_shape(obstacle):
+    """A Mitsuba mesh of a MeshObstacle (file already resolved by load_scene)."""
+    import trimesh
+
+    mi = import_mitsuba()
+    solid = trimesh.load(obstacle.file, force="mesh")
+    T = np.eye(4)
+    T[:3, :3] = _rotation_rpy_deg(obstacle.rpy_deg) * float(obstacle.scale)
+    T[:3, 3] = obstacle.position
+    solid.apply_transform(T)
+    if solid.is_watertight and solid.volume < 0:
+        solid.invert()  # inside-out file: normals towards free space, as our mesh does
+    vertices = np.asarray(solid.vertices, np.float32)
+    faces = np.asarray(solid.faces, np.uint32)
+    props = mi.Properties()
+    props["bsdf"] = mi.load_dict(_diffuse(obstacle.reflectance))
+    mesh = mi.Mesh(obstacle.name or "mesh", len(vertices), len(faces), props=props,
+                   has_vertex_normals=False, has_vertex_texcoords=False)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = type(params["vertex_positions"])(vertices.ravel())
+    params["faces"] = type(params["faces"])(faces.ravel())
+    params.update()
+    return mesh
+
+
+# ----------------------------------------------------------------------------------
+# Receivers and the scene.
+# ----------------------------------------------------------------------------------
+
+
+def receiver_shape(p_W, n_W, *, radius_m: float = RECEIVER_RADIUS_M) -> dict:
+    """A black one-sided disk at p_W facing n_W carrying a 1 x 1 irradiancemeter."""
+    n = np.asarray(n_W, float)
+    n /= np.linalg.norm(n)
+    t1, t2 = _frame(n)
+    return {"type": "disk", "to_world": _transform([radius_m * t1, radius_m * t2, n], p_W),
+            "bsdf": _diffuse(0.0),
+            "sensor": {"type": "irradiancemeter",
+                       "sampler": {"type": RECEIVER_SAMPLER, "sample_count": 1},
+                       "film": {"type": "hdrfilm", "width": 1, "height": 1,
+                                "pixel_format": "rgb", "rfilter": {"type": "box"}}}}
+
+
+def mitsuba_scene_dict(scene: scene_mod.Scene, receivers=()) -> dict:
+    """A Mitsuba scene dict of `scene`: room, boxes, meshes, emitters, and one
+    irradiance-meter disk per (p_W, n_W) in `receivers` (sensor i is receiver i)."""
+    d = {"type": "scene"}
+    if scene.room is not None:
+        d.update(room_shapes(scene.room))
+    for i, box in enumerate(scene.boxes):
+        d[f"box_{i}"] = box_shape(box)
+    for i, obstacle in enumerate(scene.meshes):
+        d[f"mesh_{i}"] = mesh_shape(obstacle)
+    for i, source in enumerate(sources_from_scene(scene)):
+        d[f"emitter_{i}"] = point_pattern_emitter(source)
+    for i, (p, n) in enumerate(receivers):
+        d[f"receiver_{i:04d}"] = receiver_shape(p, n)
+    return d
+
+
+def load_mitsuba_scene(scene: scene_mod.Scene, receivers=()):
+    """mi.Scene of mitsuba_scene_dict; scene.sensors()[i] is receivers[i]."""
+    mi = import_mitsuba()
+    # optimize=False: the parser would merge the receivers' identical sensor dicts into
+    # one sensor, which cannot sit on several disks.
+    loaded = mi.load_dict(mitsuba_scene_dict(scene, receivers), optimize=False)
+    sensors = loaded.sensors()
+    for i, (p, _) in enumerate(receivers):  # load_dict keeps the dict order; check it
+        box = sensors[i].bbox()
+        center = 0.5 * (np.asarray(box.min) + np.asarray(box.max))
+        if np.linalg.norm(center - np.asarray(p, float)) > 2 * RECEIVER_RADIUS_M:
+            raise RuntimeError(f"sensor {i} is not receiver {i}")
+    return loaded
