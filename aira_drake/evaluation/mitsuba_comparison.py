@@ -192,8 +192,8 @@ def mitsuba_direct_irradiance(mi_scene, p_W, n_W) -> float:
     mi = mitsuba_scene.import_mitsuba()
     n = np.asarray(n_W, float) / np.linalg.norm(n_W)
     it = mi.Interaction3f()
-    it.p = mi.Point3f(*(np.asarray(p_W, float) + 1e-5 * n))  # off the meter disk
-    it.n = mi.Normal3f(*n)
+    it.p = mi.Point3f(*np.asarray(p_W, float))
+    it.n = mi.Normal3f(*n)  # spawn_ray_to starts the shadow ray off the meter disk
     it.time = 0.0
     total = 0.0
     for emitter in mi_scene.emitters():

@@ -358,10 +358,15 @@ def sources_from_scene(scene: scene_mod.Scene) -> list[PointPatternSource]:
 
 
 def _transform(columns, origin):
-    """ScalarTransform4f with the given 3 column vectors and translation."""
+    """ScalarTransform4f with the given 3 column vectors and translation.
+
+    The columns must be right-handed: Mitsuba's rectangle and disk take their normal
+    from the cross product of the first two, not from the third."""
     mi = import_mitsuba()
     m = np.eye(4)
     m[:3, :3] = np.stack([np.asarray(c, float) for c in columns], axis=1)
+    if np.linalg.det(m[:3, :3]) <= 0.0:
+        raise ValueError(f"left-handed or degenerate frame {columns}")
     m[:3, 3] = np.asarray(origin, float)
     return mi.ScalarTransform4f(m.tolist())
 
@@ -373,7 +378,7 @@ def _diffuse(reflectance: float) -> dict:
 
 def _rectangle(center, half_u, half_v, normal, reflectance) -> dict:
     """Mitsuba's rectangle ([-1, 1]^2 in z = 0, normal +z) mapped onto a face; its
-    normal follows the third column, `normal`."""
+    normal is along half_u x half_v, which must be along `normal`."""
     return {"type": "rectangle", "to_world": _transform([half_u, half_v, normal], center),
             "bsdf": _diffuse(reflectance)}
 
@@ -401,8 +406,11 @@ def room_shapes(room) -> dict:
             center[k] = lo[k] if side == "min" else hi[k]
             reflectance = rho.walls if k < 2 else (rho.floor if side == "min"
                                                    else rho.ceiling)
-            shapes[f"room_{axis}{side}"] = _rectangle(center, h[i] * e[i], h[j] * e[j],
-                                                      sign * e[k], reflectance)
+            u, v = h[i] * e[i], h[j] * e[j]  # e_i x e_j = e_k: swap for -e_k
+            if sign < 0:
+                u, v = v, u
+            shapes[f"room_{axis}{side}"] = _rectangle(center, u, v, sign * e[k],
+                                                      reflectance)
     return shapes
 
 
