@@ -1,54 +1,45 @@
-"""A project scene in Mitsuba 3, the independent renderer the light transport is checked
-against, and a per-bounce irradiance receiver in it.
+"""A project scene in Mitsuba 3, the independent renderer our light transport is
+checked against (aira_drake.evaluation.mitsuba_comparison measures in it).
 
-Mitsuba (PyPI ``mitsuba``, variant ``scalar_rgb``, CPU) is imported inside the functions
-here, so the core imports without it. Everything is gray: every RGB channel carries the
-same broadband value, and a receiver reads W/m^2.
-
-The scene (:func:`mitsuba_scene_dict`):
-
-- the room's six faces as ``rectangle`` shapes whose normals face into the room, with
-  the floor, ceiling and wall reflectances (Mitsuba's ``diffuse`` BSDF is one-sided, so
-  the orientation matters: light arriving from behind a face is absorbed, as it is
-  behind our opaque surfaces);
-- boxes as ``cube`` shapes (outward normals), scaled to their size, yawed about z;
-- mesh obstacles as Mitsuba meshes built from the file (trimesh), posed by roll-pitch-
-  yaw and scale, inside-out files turned outward;
-- each emitter as a point source with the exact radiant intensity I(u) of the scene's
-  pattern, a Python emitter plugin (:func:`point_pattern_emitter`).
+Mitsuba (PyPI ``mitsuba``, variant ``scalar_rgb``, CPU) is imported inside functions,
+so the core imports without it. Everything is gray: the RGB channels carry the same
+broadband value, and a receiver reads W/m^2. :func:`mitsuba_scene_dict` builds
+- the room's six faces as ``rectangle`` shapes facing into the room with the floor,
+  ceiling and wall reflectances (``diffuse`` is one-sided: light arriving from behind
+  a face is absorbed, as behind our opaque surfaces);
+- boxes as ``cube`` shapes (outward normals), scaled and yawed about z;
+- mesh obstacles as Mitsuba meshes of the file (trimesh), posed by roll-pitch-yaw and
+  scale, inside-out files turned outward;
+- each emitter as a point source radiating the scene pattern's exact intensity, a
+  Python emitter plugin (:func:`point_pattern_emitter`).
 
 Why a plugin: Mitsuba has no goniometric point source (``point`` is isotropic, ``spot``
 a smoothstep cone under 90 deg, ``projector`` a textured frustum). Our transport treats
-every source as a point, so the exact counterpart is a point source whose
+every source as a point; the exact counterpart is a point source whose
 ``sample_direction`` (what the path tracer's next-event estimation calls at every
-surface vertex) returns I(u) / d^2 towards the vertex, I evaluated in closed form. A
-delta source needs no direction sampling there, so nothing is tabulated or
-approximated on that path. (A tiny emissive disk is exact only for m = 1, and only to
-O((a/d)^2); it cannot carry the glass factor below.) ``sample_ray``, used only by
-light tracers, draws u from a piecewise-constant density in cos(theta) mixed with a
-uniform one and weights by I(u) / pdf(u), which is unbiased for any density that is
-positive wherever I is.
+surface vertex) returns I(u) / d^2 towards the vertex: a delta source needs no
+direction sampling, so nothing is approximated there. (A tiny emissive disk is exact
+only for m = 1, only to O((a/d)^2), and cannot carry the glass factor.)
+``sample_ray`` (light tracers only) draws u from a piecewise-constant density in
+cos(theta) and weights by I(u) / pdf(u): unbiased, the density being positive
+wherever I is. ``!Lambertian`` is written out here, I = (m + 1) / (2 pi) P cos^m
+(optics.md); ``!Tabulated`` is linear in angle, normalised here by the exact segment
+integral; the paper sources use the project's definitions (aira_drake.light.emitters),
+tabulated every 1.8e-3 deg (numpy per call would triple the render time).
 
-The patterns: ``!Lambertian`` is written out here, I = (m + 1) / (2 pi) P cos^m
-(optics.md); ``!Tabulated`` is interpolated linearly in angle and normalised here with
-the exact segment integral; the paper sources (``!PaperSource``) use the project's own
-pattern definitions (aira_drake.light.emitters), which are their only definition.
-
-The station glass: our transport (aira_drake.light.direct, the reflections' bounce 0)
-multiplies a source-to-point leg by the glass transmittance where it crosses the pad
-rectangle, and leaves the glass out of the reflected legs and the optical mesh. Here
-the emitter multiplies its intensity by the same factor along every direction that
-crosses the pad's top face, and the glass is not a shape: the two treatments are the
-same by construction (the source lies below the glass, so a leg crosses the pad exactly
-when its direction does).
+The station glass: our transport multiplies a source-to-point leg by the glass
+transmittance where it crosses the pad rectangle (aira_drake.light.direct, and so the
+reflections' bounce 0) and leaves the glass out of the reflected legs and the optical
+mesh. Here the emitter multiplies its intensity by the same factor along every
+direction that crosses the pad's top face, and the glass is no shape: the same
+treatment, as the source lies below the glass.
 
 The receiver (:func:`receiver_shape`): an ``irradiancemeter`` on a one-sided ``disk``
-of radius RECEIVER_RADIUS_M at the point, facing the normal: an ideal cosine receiver.
-The disk's mean irradiance differs from the point value by the curvature of the field
-over the disk, a relative O((a/L)^2) with L the distance to the nearest surface or
-source (>= 0.1 m for the receivers we compare): < 1e-4 for a = 1 mm. The disk's BSDF
-is black, so it also absorbs what falls on it: seen from 0.1 m it covers 3e-4 sr,
-negligible. aira_drake.evaluation.mitsuba_comparison renders it per bounce order.
+of radius RECEIVER_RADIUS_M facing the normal, an ideal cosine receiver. Its mean
+irradiance differs from the point value by the field's curvature over the disk, a
+relative O((a/L)^2) with L the distance to the nearest surface or source (>= 0.1 m for
+the receivers we compare): < 1e-4 for a = 1 mm. Its BSDF is black, so it absorbs what
+falls on it: 3e-4 sr seen from 0.1 m, negligible.
 
 Frames: world W, z up, metres; irradiance W/m^2.
 """
@@ -77,6 +68,12 @@ RECEIVER_RADIUS_M = 1e-3
 # strata (5000 -> 5040). Measured on a point source above a plane, first bounce,
 # 4096 samples x 8 seeds: standard error 0.001 % against 0.36 % with `independent`.
 RECEIVER_SAMPLER = "multijitter"
+
+# Points in theta (0 .. pi) at which a paper source's pattern is tabulated for the
+# plugin, linear in between: 6 x 2^14 steps of 1.8e-3 deg, so that the IR bulb's kinks
+# (90 and 120 deg) are grid points. Within 1e-7 of the peak intensity
+# (tests/core/test_mitsuba_reference.py).
+PATTERN_TABLE_POINTS = 6 * 2**14 + 1
 
 # sample_ray's direction density: bins in cos(theta), and the share of a uniform
 # density mixed in so that the density is positive wherever the intensity is.
@@ -157,10 +154,18 @@ def pattern_intensity_per_watt(pattern_config, point_emitter=None):
                                             pattern_config.relative_intensity)
     if point_emitter is None:
         raise ValueError(f"pattern {pattern_config!r} needs its PointEmitter")
-    pattern = point_emitter.pattern
+    # The project's pattern sampled on PATTERN_TABLE_POINTS in theta, linear in
+    # between: numpy per call would cost 25 us of every 30 us shadow ray.
+    theta = np.linspace(0.0, math.pi, PATTERN_TABLE_POINTS)
+    table = np.asarray(point_emitter.pattern.intensity_per_watt(theta), float).tolist()
+    steps = (PATTERN_TABLE_POINTS - 1) / math.pi
+    last = PATTERN_TABLE_POINTS - 2
 
     def intensity(cos_theta: float) -> float:
-        return float(pattern.intensity_per_watt_cos(np.array([cos_theta]))[0])
+        x = math.acos(min(1.0, max(-1.0, cos_theta))) * steps
+        i = min(int(x), last)
+        w = x - i
+        return (1.0 - w) * table[i] + w * table[i + 1]
 
     return intensity
 
@@ -186,15 +191,20 @@ class GlassPad:
         """Transmission along the ray p_W + t u_W, t >= 0 (1 if it misses the pad)."""
         if u_W[2] == 0.0:
             return 1.0
-        t = (self.center_W[2] - p_W[2]) / u_W[2]
+        cx, cy, cz = self.center_W
+        t = (cz - p_W[2]) / u_W[2]
         if t < 0.0:
             return 1.0
-        hx = p_W[0] + t * u_W[0] - self.center_W[0]
-        hy = p_W[1] + t * u_W[1] - self.center_W[1]
-        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        hx = p_W[0] + t * u_W[0] - cx
+        hy = p_W[1] + t * u_W[1] - cy
+        c, s = self._cos_sin
         inside = (abs(c * hx + s * hy) <= self.half_size[0]
                   and abs(-s * hx + c * hy) <= self.half_size[1])
         return self.transmittance if inside else 1.0
+
+    @functools.cached_property
+    def _cos_sin(self) -> tuple:
+        return math.cos(self.yaw_rad), math.sin(self.yaw_rad)
 
 
 # ----------------------------------------------------------------------------------
@@ -230,6 +240,18 @@ def _frame(axis):
     return t1, np.cross(a, t1)
 
 
+def _cos_theta_sampling_table(source: PointPatternSource):
+    """(cdf (B + 1,), probability (B,)) of sample_ray's density over B bins in
+    cos(theta): each bin weighted by the largest of 9 intensities across it, mixed
+    with a uniform share so that it is positive wherever I may be."""
+    probe = np.linspace(-1.0, 1.0, 8 * _SAMPLING_BINS + 1)
+    values = np.array([source.intensity_per_watt(c) for c in probe])
+    per_bin = np.maximum(values[:-1].reshape(-1, 8).max(axis=1), values[8::8])
+    share = _SAMPLING_UNIFORM_SHARE
+    probability = (1.0 - share) * per_bin / per_bin.sum() + share / _SAMPLING_BINS
+    return np.concatenate([[0.0], np.cumsum(probability)]), probability
+
+
 @functools.cache
 def _emitter_class():
     """The mi.Emitter subclass (defined once mitsuba is imported)."""
@@ -247,22 +269,7 @@ def _emitter_class():
             self._zero_n = mi.Normal3f(0.0)
             self._zero_uv = mi.Point2f(0.0)
             self._t1, self._t2 = _frame(source.axis_W)
-            self._build_sampler()
-
-        def _build_sampler(self):
-            edges = np.linspace(-1.0, 1.0, _SAMPLING_BINS + 1)
-            probe = np.linspace(-1.0, 1.0, 8 * _SAMPLING_BINS + 1)
-            values = np.array([self.source.radiant_power_w
-                               * self.source.intensity_per_watt(c) for c in probe])
-            per_bin = values.reshape(-1)[:-1].reshape(_SAMPLING_BINS, 8).max(axis=1)
-            per_bin = np.maximum(per_bin, values[8::8])
-            table = per_bin / per_bin.sum() if per_bin.sum() > 0 else np.full(
-                _SAMPLING_BINS, 1.0 / _SAMPLING_BINS)
-            alpha = _SAMPLING_UNIFORM_SHARE
-            self._bin_probability = (1.0 - alpha) * table + alpha / _SAMPLING_BINS
-            self._cdf = np.concatenate([[0.0], np.cumsum(self._bin_probability)])
-            self._cdf /= self._cdf[-1]
-            self._bin_width = edges[1] - edges[0]
+            self._cdf, self._bin_probability = _cos_theta_sampling_table(source)
 
         # -- next-event estimation: the path tracer's only use of a delta emitter
         def sample_direction(self, it, sample, active=True):
@@ -296,16 +303,17 @@ def _emitter_class():
 
         def _sample_unit_direction(self, xi_mu: float, xi_phi: float):
             """(unit direction, density per steradian) from two uniform numbers."""
-            k = min(max(int(np.searchsorted(self._cdf, xi_mu, side="right")) - 1, 0),
+            k = min(int(np.searchsorted(self._cdf, xi_mu, side="right")) - 1,
                     _SAMPLING_BINS - 1)
-            within = (xi_mu - self._cdf[k]) / max(self._cdf[k + 1] - self._cdf[k], 1e-300)
-            mu = -1.0 + (k + min(max(within, 0.0), 1.0)) * self._bin_width
+            within = (xi_mu - self._cdf[k]) / (self._cdf[k + 1] - self._cdf[k])
+            bin_width = 2.0 / _SAMPLING_BINS
+            mu = -1.0 + (k + min(within, 1.0)) * bin_width
             phi = 2.0 * math.pi * xi_phi
             s = math.sqrt(max(0.0, 1.0 - mu * mu))
             a, t1, t2 = self.source.axis_W, self._t1, self._t2
             u_W = tuple(mu * a[i] + s * (math.cos(phi) * t1[i] + math.sin(phi) * t2[i])
                         for i in range(3))
-            pdf_sr = self._bin_probability[k] / self._bin_width / (2.0 * math.pi)
+            pdf_sr = self._bin_probability[k] / bin_width / (2.0 * math.pi)
             return u_W, pdf_sr
 
         def sample_position(self, time_, sample, active=True):
@@ -395,22 +403,16 @@ def _rotation_rpy_deg(rpy_deg) -> np.ndarray:
 def room_shapes(room) -> dict:
     """The room's six inner faces, normals into the room."""
     lo, hi = np.asarray(room.min, float), np.asarray(room.max, float)
-    c, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    rho = room.reflectance
-    e = np.eye(3)
+    c, h, e, rho = 0.5 * (lo + hi), 0.5 * (hi - lo), np.eye(3), room.reflectance
     shapes = {}
     for k, axis in enumerate("xyz"):
-        i, j = (k + 1) % 3, (k + 2) % 3
-        for side, sign in (("min", 1.0), ("max", -1.0)):  # min face looks along +axis
+        i, j = (k + 1) % 3, (k + 2) % 3  # e_i x e_j = e_k
+        for side, sign, u, v in (("min", 1.0, i, j), ("max", -1.0, j, i)):
             center = c.copy()
-            center[k] = lo[k] if side == "min" else hi[k]
-            reflectance = rho.walls if k < 2 else (rho.floor if side == "min"
-                                                   else rho.ceiling)
-            u, v = h[i] * e[i], h[j] * e[j]  # e_i x e_j = e_k: swap for -e_k
-            if sign < 0:
-                u, v = v, u
-            shapes[f"room_{axis}{side}"] = _rectangle(center, u, v, sign * e[k],
-                                                      reflectance)
+            center[k] = lo[k] if sign > 0 else hi[k]
+            reflectance = rho.walls if k < 2 else (rho.floor if sign > 0 else rho.ceiling)
+            shapes[f"room_{axis}{side}"] = _rectangle(center, h[u] * e[u], h[v] * e[v],
+                                                      sign * e[k], reflectance)
     return shapes
 
 
@@ -446,11 +448,6 @@ def mesh_shape(obstacle):
     params["faces"] = type(params["faces"])(faces.ravel())
     params.update()
     return mesh
-
-
-# ----------------------------------------------------------------------------------
-# Receivers and the scene.
-# ----------------------------------------------------------------------------------
 
 
 def receiver_shape(p_W, n_W, *, radius_m: float = RECEIVER_RADIUS_M) -> dict:

@@ -19,6 +19,7 @@ pytest.importorskip("mitsuba", reason="the independent renderer needs the mitsub
 
 from aira_drake.evaluation import mitsuba_comparison as mc  # noqa: E402
 from aira_drake.light import mitsuba_scene as ms  # noqa: E402
+from aira_drake.light.emitters import emitters_from_scene  # noqa: E402
 from aira_drake.scene import schema as sc  # noqa: E402
 from aira_drake.scene.geometry import SceneGeometry  # noqa: E402
 
@@ -137,6 +138,19 @@ def test_light_tracing_rays_carry_the_radiant_power(pattern):
                         for xi in rng.random((20000, 2))])
     # 4 standard errors of the mean weight
     assert abs(weights.mean() - 1.5) < 4 * weights.std() / math.sqrt(len(weights))
+
+
+@pytest.mark.parametrize("name", sc.PAPER_SOURCE_NAMES)
+def test_paper_sources_radiate_the_project_pattern(name):
+    # The plugin tabulates the paper patterns finely: within 1e-7 of the peak.
+    config = sc.Emitter(pattern=sc.PaperSource(name=name))
+    pattern = emitters_from_scene(sc.Scene(emitters=[config]))[0].pattern
+    intensity = ms.pattern_intensity_per_watt(
+        config.pattern, emitters_from_scene(sc.Scene(emitters=[config]))[0])
+    mu = np.random.default_rng(5).uniform(-1.0, 1.0, 20000)
+    expected = pattern.intensity_per_watt_cos(mu)
+    got = np.array([intensity(m) for m in mu])
+    assert np.max(np.abs(got - expected)) < 1e-7 * expected.max()
 
 
 def test_geometry_matches_our_optical_mesh(tmp_path):
