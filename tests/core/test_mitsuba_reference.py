@@ -214,3 +214,23 @@ def test_comparison_runs_end_to_end(tmp_path):
     as_json = mc.comparison_json(result)
     assert as_json["receivers"][1]["reflected_w_m2"]["mitsuba_standard_error"]
     assert "behind_box" in mc.format_table(result)
+
+
+def test_receivers_from_presets_and_files(tmp_path):
+    assert [r.name for r in mc.load_receivers("hall_downward")] == [
+        "hall_1m_down", "hall_3m_down", "hall_10m_down"]
+    good = tmp_path / "receivers.yaml"
+    good.write_text("receivers:\n  - {name: a, position: [1, 2, 1.1], normal: [0, 0, -1]}\n"
+                    "  - {position: [2, 2, 1.1], normal: [1, 0, 0]}\n")
+    receivers = mc.load_receivers(str(good))
+    assert [r.name for r in receivers] == ["a", "receiver_1"]
+    assert receivers[1].normal == [1.0, 0.0, 0.0]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("receivers:\n  - {position: [1, 2], normal: [0, 0, -1]}\n")
+    with pytest.raises(ValueError, match=r"receivers\[0\]"):
+        mc.load_receivers(str(bad))
+    bad.write_text("receivers:\n  - {positon: [1, 2, 1], normal: [0, 0, -1]}\n")
+    with pytest.raises(ValueError, match="positon"):  # a typo is an error
+        mc.load_receivers(str(bad))
+    with pytest.raises(ValueError, match="neither a preset"):
+        mc.load_receivers(str(tmp_path / "missing.yaml"))
