@@ -15,7 +15,7 @@ import argparse
 import sys
 
 from aira_drake.evaluation.mitsuba_comparison import RECEIVER_PRESETS, run
-from aira_drake.scene.schema import SceneError
+from aira_drake.typed_yaml import SceneError
 
 
 def main(argv=None) -> int:

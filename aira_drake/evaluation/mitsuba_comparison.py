@@ -38,7 +38,8 @@ from aira_drake.light import mitsuba_scene
 from aira_drake.light.emitters import emitters_from_scene
 from aira_drake.light.light_field import point_irradiance
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.scene.schema import Lambertian, Scene, load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.scene.schema import Lambertian, Scene
 
 # ----------------------------------------------------------------------------------
 # Receivers.
