@@ -1,12 +1,8 @@
 """Form-factor kernels of the diffuse reflections, plain numpy vectorised over pairs.
 
-- :func:`point_to_triangle_form_factor`: the exact form factor from a differential
-  area to a triangle (Lambert's contour formula, the triangle clipped to the
-  receiver's plane);
-- :func:`triangle_solid_angle`: a triangle's solid angle (Van Oosterom and Strackee
-  1983);
-- :func:`patch_gather_factors`: a receiver's irradiance per unit patch exitance, for
-  any angular response and FOV.
+:func:`point_to_triangle_form_factor`: the exact form factor from a differential area
+to a triangle (Lambert's contour formula, the triangle clipped to the receiver's
+plane), for the near pairs of the transfer matrix (radiosity.py).
 
 Frames: world W, z up; lengths m.
 """
@@ -14,11 +10,9 @@ Frames: world W, z up; lengths m.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
-from aira_drake.light.reflections.patches import Patches, subdivision_template
 
 
 def point_to_triangle_form_factor(points_W, normals_W, triangles_W) -> np.ndarray:
@@ -90,47 +84,3 @@ def _clipped_contour_sum(R, n, h):
     used = np.take_along_axis(valid, order, axis=1)
     poly = np.where(used[..., None], poly, poly[:, :1])
     return np.where(used.sum(axis=1) >= 3, _contour_sum(poly, n), 0.0)
-
-
-def triangle_solid_angle(R: np.ndarray) -> np.ndarray:
-    """(M,) sr, solid angle of triangles with vertex vectors R (M, 3, 3) from the
-    viewpoint (Van Oosterom and Strackee 1983), any orientation."""
-    a, b, c = R[:, 0], R[:, 1], R[:, 2]
-    la, lb, lc = (np.sqrt((v * v).sum(-1)) for v in (a, b, c))
-    num = np.abs((a * np.cross(b, c)).sum(-1))
-    den = (la * lb * lc + (a * b).sum(-1) * lc + (a * c).sum(-1) * lb
-           + (b * c).sum(-1) * la)
-    return 2.0 * np.arctan2(num, den)
-
-
-def patch_gather_factors(patches: Patches, patch_idx, points_W, normals_W, *,
-                         fov_deg: float = 90.0,
-                         angular_response: Callable | None = None,
-                         subdivision: int = 2) -> np.ndarray:
-    """(M,) receiver irradiance per unit patch exitance, before visibility.
-
-    Pair m is patch patch_idx[m] seen by the receiver at points_W[m] with unit normal
-    normals_W[m]. The ideal cosine receiver with FOV >= 90 deg gets the exact polygon
-    form factor; otherwise the patch is split into 4^subdivision sub-triangles, each
-    weighted by response(c) / c at its centroid direction (0 outside the FOV).
-    """
-    idx = np.asarray(patch_idx, np.int64)
-    x = np.asarray(points_W, float).reshape(-1, 3)
-    n = np.asarray(normals_W, float).reshape(-1, 3)
-    if angular_response is None and fov_deg >= 90.0:
-        return point_to_triangle_form_factor(x, n, patches.vertices[idx])
-    template = subdivision_template(2 ** subdivision)  # (S, 3, 3)
-    sub = np.einsum("skc,mcj->mskj", template, patches.vertices[idx])  # (M, S, 3, 3)
-    s = sub.shape[1]
-    xs = np.repeat(x, s, axis=0)
-    ns = np.repeat(n, s, axis=0)
-    F = point_to_triangle_form_factor(xs, ns, sub.reshape(-1, 3, 3))
-    v = sub.reshape(-1, 3, 3).mean(axis=1) - xs
-    c = np.einsum("ij,ij->i", v, ns) / np.sqrt(np.einsum("ij,ij->i", v, v))
-    cos_fov = math.cos(math.radians(min(max(fov_deg, 0.0), 180.0)))
-    ok = (c > 1e-9) & (c >= cos_fov)
-    c_safe = np.where(ok, c, 1.0)
-    response = c_safe if angular_response is None else np.asarray(
-        angular_response(c_safe), float)
-    weight = np.where(ok, response / c_safe, 0.0)
-    return (F * weight).reshape(-1, s).sum(axis=1)

@@ -7,12 +7,14 @@ that holds each step is named in brackets:
 
 1. Patches [patches]. Every triangle of the scene's optical mesh (:class:`SceneGeometry`)
    is split into congruent sub-triangles whose longest edge is at most
-   ``patch_size_m``; patches near an emitter are halved again until their longest edge
-   is at most ``emitter_refinement`` times their distance to it (the source's footprint
-   on a nearby floor varies like 1/d^3). Radiosity is constant on a patch.
+   ``patch_size_m`` (coarser where the scene would exceed ``max_base_patches``);
+   patches near an emitter are halved again until their longest edge is at most
+   ``emitter_refinement`` times their distance to it (the source's footprint on a
+   nearby floor varies like 1/d^3), and patches that an emitter's shadow edge crosses
+   are halved down to ``shadow_patch_m``. Radiosity is constant on a patch.
 2. Bounce 0 [radiosity] (direct light on the patches): the patch mean of
    :func:`aira_drake.light.direct.direct_irradiance` (occlusion and the pad glass
-   included) by the degree-2 three-point rule on each patch, once per emitter at its
+   included) by the midpoint rule on 16 sub-triangles, once per emitter at its
    nominal power.
 3. Transfer [radiosity, kernels]: E_j = sum_i G[j, i] B_i, with B = rho E the exitance
    (W/m^2) and G[j, i] the form factor from patch j to patch i. Far pairs use the
@@ -24,29 +26,23 @@ that holds each step is named in brackets:
    visibility.
 4. Bounces [radiosity]: E^(k) = G (rho E^(k-1)), k = 1 .. K-1, per emitter (power
    enters linearly, so an emitter's power scale multiplies its results at query time).
-5. Final gather [here, kernels, volume] at a receiver at p with normal n: bounce k is
-   sum_i (B_i^(k-1) / pi) * integral_i cos(beta) r(cos psi) / d^2 dA * V_i, with the
-   receiver's angular response r (cosine by default) and FOV cut-off, V_i one Embree
-   ray from p to the patch. :meth:`ReflectionModel.reflected_irradiance_reference`
-   evaluates it over every patch with the exact polygon form factor (the brute-force
-   reference); :meth:`ReflectionModel.reflected_irradiance` interpolates the
-   precomputed irradiance volume of :mod:`aira_drake.light.reflections.volume` (the
-   fast path the landing simulation calls at 50 Hz).
+5. Final gather [gather, volume]: rays from the receiver read the radiance of the
+   surface each one lands on, rho / pi x E^(k-1) there; for the first bounce E^(0) is
+   the direct light traced at that very point (its own shadow ray), for later bounces
+   the patch value. The visibility is the rays' own, so a wall seen partly through a
+   door, or lit partly through it, counts exactly as far as it is seen and lit.
+   :meth:`ReflectionModel.reflected_irradiance_reference` gathers ``gather_rays`` rays
+   at each receiver (any angular response and FOV); :meth:`reflected_irradiance`
+   interpolates the irradiance volume of :mod:`aira_drake.light.reflections.volume`,
+   whose nodes were gathered the same way (the fast path the landing simulation
+   calls at 50 Hz).
 
-The station glass attenuates the source-to-patch leg only (T = 0.98 on a 0.05 m^2
+The station glass attenuates the source-to-surface leg only (T = 0.98 on a 0.05 m^2
 pad: a < 2 % effect on the few reflected legs that cross it, ignored).
 
-Error against cost (tests/core/test_reflections.py; one core):
-- closed forms: first bounce over a plane -0.9 % at emitter_refinement 0.5 (-3 % at
-  1.0, -0.3 % at 0.25); integrating sphere (1280 patches) every order within 2 %;
-  Howell C-11 / C-14 within 1.3 % at 4 x 4 cells per square, 0.1 % / 0.2 % at 16 x 16;
-  closed-room energy per order within 1 %.
-- los_hall with the defaults: 6530 patches, precomputation ~50 s (transfer ~12 s,
-  irradiance volume ~35 s), cache file ~40 MB; the reference gather ~4 ms per
-  receiver, the volume ~0.15 ms per call for 3 receivers with 2.4 % rms (11 % max,
-  over the bright floor under the bulb, where the direct light is 13x larger) error
-  against the reference on random receivers. Patches of 1.0 m instead of 1.5 m (12058
-  patches, transfer 30 s) change the los_hall reference by < 1 % per order.
+Error against cost: docs/light.md (Mitsuba 3 per scene, per bounce, for the reference
+and the fast path; convergence in gather_rays and the patch sizes; build times), from
+scripts/compare_mitsuba.py, scripts/fast_path_error.py and scripts/bench.py.
 
 The per-scene precomputation is cached on disk (``cache_dir``), keyed by a SHA-256 over
 the optical mesh, the reflectances, the emitters (pose, power, sampled pattern), the
@@ -68,33 +64,24 @@ from pathlib import Path
 
 import numpy as np
 
-from aira_drake.light.reflections.kernels import patch_gather_factors
-from aira_drake.light.reflections.patches import Patches, make_patches
+from aira_drake.light.reflections.gather import SurfaceLight, gather
+from aira_drake.light.reflections.patches import Patches, PatchTree, make_patches
 from aira_drake.light.reflections.radiosity import (bounce_irradiance,
                                                     patch_direct_irradiance,
                                                     transfer_matrix)
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.light.reflections.volume import IrradianceVolume
 from aira_drake.paths import REFLECTIONS_CACHE_DIR
-from aira_drake.scene.geometry import SURFACE_EPSILON_M, SceneGeometry
+from aira_drake.scene.geometry import SceneGeometry
 
 
 # Bump when the cache content or the method changes: old cache files are then ignored.
-CACHE_FORMAT_VERSION = 1
+CACHE_FORMAT_VERSION = 2
 
 
 def _unit(v):
     v = np.asarray(v, float).reshape(-1, 3)
     return v / np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
-
-
-def receiver_to_points_visible(geometry: SceneGeometry, points_W, normals_W,
-                               targets_W) -> np.ndarray:
-    """(M,) bool: nothing blocks the segment from each receiver (started
-    SURFACE_EPSILON_M off it along its normal, as in transport.direct_irradiance) to
-    its target point on a surface."""
-    start = np.asarray(points_W, float) + SURFACE_EPSILON_M * np.asarray(normals_W, float)
-    return ~geometry.occluded(start, targets_W)
 
 
 def _hash_inputs(geometry: SceneGeometry, emitters, settings: ReflectionSettings,
@@ -152,6 +139,7 @@ class ReflectionModel:
         self.incident_w_m2 = np.asarray(incident, float)
         self.exitance_w_m2 = self.incident_w_m2 * patches.reflectance[None, None, :]
         self.volume = volume
+        self.light = SurfaceLight(geometry, emitters, patches, self.incident_w_m2)
         self.build_seconds = float(build_seconds)
         self.from_cache = bool(from_cache)
         self.cache_key = cache_key
@@ -194,8 +182,8 @@ class ReflectionModel:
             for e in range(len(emitters)):
                 incident[e] = bounce_irradiance(G, patches.reflectance, direct[e], K)
             del G
-        exitance = incident * patches.reflectance[None, None, :]
-        volume = IrradianceVolume.build(geometry, patches, exitance, settings)
+        volume = IrradianceVolume.build(
+            geometry, SurfaceLight(geometry, emitters, patches, incident), settings)
         seconds = time.perf_counter() - t0
         model = cls(geometry, emitters, settings, patches, incident, volume, seconds,
                     False, key)
@@ -210,6 +198,7 @@ class ReflectionModel:
                   "reflectance": self.patches.reflectance, "face": self.patches.face,
                   "incident": self.incident_w_m2,
                   "build_seconds": np.array(self.build_seconds)}
+        arrays.update({f"tree_{k}": v for k, v in self.patches.tree.to_arrays().items()})
         arrays.update({f"volume_{k}": v for k, v in self.volume.to_arrays().items()})
         np.savez_compressed(tmp, **arrays)
         tmp.replace(path)  # atomic: a reader never sees a half-written file
@@ -220,7 +209,9 @@ class ReflectionModel:
             with np.load(path, allow_pickle=False) as data:
                 if str(data["key"]) != key:
                     return None
-                patches = Patches(data["vertices"], data["reflectance"], data["face"])
+                tree = PatchTree.from_arrays({k[len("tree_"):]: data[k] for k in data.files
+                                              if k.startswith("tree_")})
+                patches = Patches(data["vertices"], data["reflectance"], data["face"], tree)
                 volume = IrradianceVolume.from_arrays(
                     {k[len("volume_"):]: data[k] for k in data.files
                      if k.startswith("volume_")})
@@ -293,8 +284,8 @@ class ReflectionModel:
     def reflected_irradiance_reference(self, points_W, normals_W, *, fov_deg: float = 90.0,
                                        angular_response: Callable | None = None,
                                        emitter_power_scale=None) -> np.ndarray:
-        """(K, N) W/m^2 like reflected_irradiance, gathering from every patch with the
-        exact polygon kernel and one visibility ray per patch (brute force)."""
+        """(K, N) W/m^2 like reflected_irradiance, by the ray gather of gather.py from
+        each receiver (settings.gather_rays rays; brute force)."""
         p = np.asarray(points_W, float).reshape(-1, 3)
         n = _unit(normals_W) if len(p) else np.zeros((0, 3))
         if self._empty(len(p)):
@@ -304,18 +295,5 @@ class ReflectionModel:
 
     def _reference(self, p, n, fov_deg, angular_response) -> np.ndarray:
         """(E, K, N) per emitter at nominal power."""
-        P = len(self.patches)
-        E, K = self.exitance_w_m2.shape[:2]
-        out = np.zeros((E, K, len(p)))
-        idx = np.arange(P)
-        for r in range(len(p)):
-            f = patch_gather_factors(self.patches, idx, np.tile(p[r], (P, 1)),
-                                     np.tile(n[r], (P, 1)), fov_deg=fov_deg,
-                                     angular_response=angular_response,
-                                     subdivision=self.settings.response_subdivision)
-            lit = np.flatnonzero(f > 0.0)
-            vis = receiver_to_points_visible(self.geometry, np.tile(p[r], (len(lit), 1)),
-                                             np.tile(n[r], (len(lit), 1)),
-                                             self.patches.centroid[lit])
-            out[:, :, r] = self.exitance_w_m2[:, :, lit] @ np.where(vis, f[lit], 0.0)
-        return out
+        return gather(self.light, p, n, self.settings.gather_rays, fov_deg=fov_deg,
+                      angular_response=angular_response)

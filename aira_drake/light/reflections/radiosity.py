@@ -13,15 +13,11 @@ import numpy as np
 
 from aira_drake.light.direct import direct_irradiance
 from aira_drake.light.reflections.kernels import point_to_triangle_form_factor
-from aira_drake.light.reflections.patches import Patches, subdivision_template
+from aira_drake.light.reflections.patches import (SHADOW_TEST_BARYCENTRIC, Patches,
+                                                  subdivision_template)
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scene.geometry import SceneGeometry
 
-
-# Degree-2 three-point rule on a triangle (Strang and Fix 1973): barycentric points
-# (2/3, 1/6, 1/6) and permutations, weight 1/3 each. Exact for quadratic integrands.
-_STRANG_FIX_3 = np.array([[2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6],
-                          [1 / 6, 1 / 6, 2 / 3]])
 
 # Receiving points per patch for near pairs in the transfer: the centroids of the
 # 4^2 = 16 sub-triangles of a twice-halved patch.
@@ -102,10 +98,12 @@ def _apply_pair_visibility(geometry: SceneGeometry, patches: Patches, S: np.ndar
 
 def patch_direct_irradiance(geometry: SceneGeometry, emitter, patches: Patches
                             ) -> np.ndarray:
-    """(P,) W/m^2, patch mean of the emitter's direct irradiance (three-point rule)."""
+    """(P,) W/m^2, patch mean of the emitter's direct irradiance: the midpoint rule on
+    the patch's 16 congruent sub-triangles (the shadow refinement's test points, so a
+    patch it left whole is lit or shadowed alike at all of them)."""
     if len(patches) == 0:
         return np.zeros(0)
-    pts = patches.quadrature_points(_STRANG_FIX_3)  # (P, 3, 3)
+    pts = patches.quadrature_points(SHADOW_TEST_BARYCENTRIC)  # (P, 16, 3)
     q = pts.shape[1]
     E = direct_irradiance(geometry, [emitter], pts.reshape(-1, 3),
                           np.repeat(patches.normal, q, axis=0))

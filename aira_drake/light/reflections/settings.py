@@ -14,31 +14,37 @@ class ReflectionSettings:
     """Discretisation of the diffuse reflections; every field enters the cache key."""
 
     bounces: int = 3  # K: reflection orders computed (issue 4: default 3)
-    # m, longest patch edge away from the emitters. 1.5 m keeps los_hall (2160 m^2)
-    # near 5000 patches: the transfer matrix then builds in well under 60 s.
-    patch_size_m: float = 1.5
+    # m, longest patch edge away from emitters and shadow edges. The first bounce does
+    # not depend on it (traced exactly at each ray's hit point); later bounces changed
+    # by < 2 % between 0.75 m and 0.5 m in nlos_env4 (docs/light.md).
+    patch_size_m: float = 0.75
+    # ... unless the scene would then have more base patches than this: the transfer
+    # matrix is P^2 float32 (6000 patches: 144 MB) and its visibility P^2 / 2 rays.
+    # los_hall (2160 m^2) then gets 0.85 m patches.
+    max_base_patches: int = 6000
     # Patches near an emitter: longest edge <= this x distance to the emitter.
     emitter_refinement: float = 0.5
     min_patch_m: float = 0.01  # m, the emitter refinement stops at this edge length
+    # m, patches an emitter's shadow edge crosses (some of their 16 test points lit,
+    # some not) are halved down to this longest edge.
+    shadow_patch_m: float = 0.25
     # Transfer pairs closer than near_factor x (r_i + r_j) use the exact polygon kernel.
     near_factor: float = 2.0
-    # Fast path (reflection_volume): irradiance volume node spacing, m. 0.5 m keeps
-    # los_hall at 21600 nodes (7 MB of float32 probes per emitter-bounce).
+    # Rays from a receiver in the reference gather (cosine-distributed, low
+    # discrepancy): each reads the surface radiance where it lands. Light that reaches
+    # a receiver near its horizon through a door needs many: in nlos_env4, facing the
+    # dividing wall 0.6 m from it, 4096 rays are 15 % low against Mitsuba, 16384 1 %.
+    gather_rays: int = 16384
+    # Fast path (volume.py): irradiance volume node spacing, m. 0.5 m keeps los_hall
+    # at 21600 nodes (7 MB of float32 probes per emitter-bounce).
     volume_spacing_m: float = 0.5
-    # Cluster cut for the node gathers: a cluster is one element when its radius is at
-    # most volume_theta x distance (volume_theta_patch for a single patch) ...
-    volume_theta: float = 0.3
-    volume_theta_patch: float = 0.45
-    # ... and the remaining near patches are split until each piece's radius is at most
-    # volume_sub_theta x distance.
-    volume_sub_theta: float = 0.3
-    # Receiver normals per node: a side x side octahedral grid (reflection_volume), odd
-    # so that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
+    # Rays per volume node (spread evenly over the sphere), gathered once for all of
+    # the node's receiver normals.
+    volume_rays: int = 2048
+    # Receiver normals per node: a side x side octahedral grid (octahedral.py), odd so
+    # that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
     # 169 normals ~0.13 rad apart halve the error of 9 x 9 (measured, los_hall).
     volume_normal_side: int = 13
-    # Non-cosine angular response or FOV < 90 deg: near patches are split into 4^L
-    # sub-triangles, each weighted by response(c) / c at its centroid direction.
-    response_subdivision: int = 2
 
     def __post_init__(self):
         if self.bounces < 0:
@@ -46,8 +52,10 @@ class ReflectionSettings:
         if self.volume_normal_side < 3 or self.volume_normal_side % 2 == 0:
             raise ValueError("volume_normal_side must be odd and >= 3, got "
                              f"{self.volume_normal_side}")
-        for name in ("patch_size_m", "emitter_refinement", "min_patch_m", "near_factor",
-                     "volume_spacing_m", "volume_theta", "volume_theta_patch",
-                     "volume_sub_theta"):
+        for name in ("max_base_patches", "gather_rays", "volume_rays"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("patch_size_m", "emitter_refinement", "min_patch_m",
+                     "shadow_patch_m", "near_factor", "volume_spacing_m"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")

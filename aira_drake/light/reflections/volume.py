@@ -9,28 +9,20 @@ once per scene (cached with the model):
 1. Nodes: a regular grid over the optical mesh's bounding box, node spacing at most
    ``volume_spacing_m``, nodes at cell centres (half a spacing off the room's faces).
    Nodes inside a solid (a box, a mesh obstacle) are marked invalid.
-2. At every node, per emitter and bounce, the irradiance of an ideal cosine receiver
-   is stored for volume_normal_side^2 normals on an octahedral grid (:mod:`.octahedral`;
-   +-x, +-y, +-z among them), gathered from
-   - far clusters of patches (a cut of the cluster tree of :mod:`.clusters`, cluster
-     radius <= volume_theta x distance): a point in the direction of the cluster's
-     centre (of its exitance-weighted centroid where that differs), carrying the
-     cluster's irradiance at normal incidence from a second-order multipole expansion
-     (:func:`.clusters.far_field_basis`);
-   - near patches, split into pieces of angular radius <= volume_sub_theta, each
-     carrying (B / pi) x its exact solid angle (Van Oosterom and Strackee 1983);
-   with one Embree visibility ray from the node per cluster or patch; a cluster whose
-   children's and grandchildren's rays disagree with its own (it straddles a shadow
-   edge) is replaced by its children, recursively.
+2. At every valid node, per emitter and bounce, the irradiance of an ideal cosine
+   receiver is stored for volume_normal_side^2 normals on an octahedral grid
+   (:mod:`.octahedral`; +-x, +-y, +-z among them), from one ray gather
+   (:func:`.gather.sphere_gather`, volume_rays rays over the sphere): each ray reads
+   the radiance where it lands, so the nodes see exactly what a receiver there would.
 3. A query at p with normal n interpolates trilinearly between the 8 surrounding
    nodes (invalid nodes, and nodes the receiver cannot see, get weight 0) and
    bilinearly between the 4 surrounding normals of the octahedral grid.
 
-Errors (measured in tests/core/test_reflections.py and the commit report): the normal
-interpolation (the clamped cosine has a kink at the horizon, so a bright point near a
-receiver's horizon is the worst case), the trilinear interpolation (largest over small
-bright spots, e.g. the floor under the bulb, where the direct light dominates), and
-the cut (second order). Other angular responses or a FOV below 90 deg are not
+Errors (docs/light.md, scripts/fast_path_error.py): the trilinear interpolation
+dominates. It is largest close to a wall a receiver faces, where light that comes
+through a door at a grazing angle falls off steeply as the wall hides it (env4: up to
++40 % at 0.5 m spacing); then the normal interpolation (the clamped cosine has a kink
+at the horizon) and the gather's quadrature. Other angular responses or a FOV below 90 deg are not
 represented: those queries, receivers outside the grid and receivers that see no
 valid node are handed back to the reference gather.
 """
@@ -43,13 +35,9 @@ import math
 
 import numpy as np
 
-from aira_drake.light.reflections.clusters import (ClusterTree, cluster_centroids,
-                                                   cluster_coefficients, far_field_basis,
-                                                   tree_cut)
-from aira_drake.light.reflections.kernels import triangle_solid_angle
+from aira_drake.light.reflections.gather import sphere_gather
 from aira_drake.light.reflections.octahedral import (octahedral_normals, octahedral_stencil,
                                                      octahedral_weights)
-from aira_drake.light.reflections.patches import subdivide_triangles
 from aira_drake.scene.geometry import SURFACE_EPSILON_M
 
 
@@ -101,11 +89,10 @@ class IrradianceVolume:
 
     # ------------------------------------------------------------------ build
     @classmethod
-    def build(cls, geometry, patches, exitance: np.ndarray, settings,
-              batch_nodes: int = 32) -> "IrradianceVolume":
-        """Nodes, validity and probe values for exitances (E, K, P) W/m^2."""
-        E, K, P = exitance.shape
-        v = patches.vertices.reshape(-1, 3)
+    def build(cls, geometry, light, settings) -> "IrradianceVolume":
+        """Nodes, validity and probe values of a gather.SurfaceLight."""
+        E, K = len(light.emitters), light.bounces
+        v = light.patches.vertices.reshape(-1, 3)
         lo, hi = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
         dims = np.maximum(1, np.ceil((hi - lo) / settings.volume_spacing_m - 1e-9)
                           ).astype(np.int64)
@@ -117,19 +104,12 @@ class IrradianceVolume:
         nodes = vol.node_positions()
         vol.valid = ~_inside_solid(geometry, nodes)
         vol.clear = _clear_cells(geometry, vol)
-        if P == 0 or E * K == 0:
+        if len(light.patches) == 0 or E * K == 0:
             return vol
-        flat = exitance.reshape(E * K, P)
-        tree = ClusterTree.build(patches)
-        coef = cluster_coefficients(tree, patches, flat)  # (T, EK, 33)
-        cent = cluster_centroids(tree, patches, flat)  # (T, EK, 3)
-        normals = octahedral_normals(settings.volume_normal_side)
-        for s in range(0, n_nodes, batch_nodes):
-            idx = np.arange(s, min(n_nodes, s + batch_nodes))
-            idx = idx[vol.valid[idx]]
-            if len(idx):
-                vol.probes[idx] = _node_probes(geometry, patches, tree, coef, cent, flat,
-                                               nodes[idx], normals, settings)
+        idx = np.flatnonzero(vol.valid)
+        vol.probes[idx] = sphere_gather(light, nodes[idx],
+                                        octahedral_normals(settings.volume_normal_side),
+                                        settings.volume_rays)
         return vol
 
     # ------------------------------------------------------------------ query
@@ -289,132 +269,3 @@ def _clear_cells(geometry, vol: IrradianceVolume) -> np.ndarray:
     for i in np.flatnonzero(meets):
         clear[a[i, 0]:b[i, 0] + 1, a[i, 1]:b[i, 1] + 1, a[i, 2]:b[i, 2] + 1] = False
     return clear.ravel()
-
-
-# rad: a far cluster whose exitance-weighted centroid (per emitter-bounce) lies this far
-# off its centre, as seen from the node, is placed at that centroid for that
-# emitter-bounce; below it the shared centre direction is used (a tenth of the ~0.2 rad
-# spacing of the probe normals).
-_CENTROID_ANGLE_RAD = 0.02
-
-
-def _node_probes(geometry, patches, tree, coef, cent, exitance, nodes, normals,
-                 settings):
-    """(M, EK, S) cosine-receiver irradiance at the nodes for the S sample normals."""
-    EK = exitance.shape[0]
-    M = len(nodes)
-    out = np.zeros((M, EK, len(normals)))
-    fp, fn, near_pt, ni = tree_cut(tree, nodes, settings.volume_theta,
-                                   settings.volume_theta_patch)
-    fp, fn, fvis = _coherent_far(geometry, patches, tree, nodes, fp, fn)
-    fp, fn = fp[fvis], fn[fvis]
-    if len(fp):  # far clusters: points carrying their integral of L d omega
-        order = np.argsort(fp, kind="stable")
-        fp, fn = fp[order], fn[order]
-        r = nodes[fp] - tree.center[fn]  # (F, 3) cluster -> node
-        d = np.sqrt((r * r).sum(-1))
-        u = -r / d[:, None]  # node -> cluster centre
-        P = np.einsum("fb,fkb->fk", far_field_basis(r, u), coef[fn])
-        np.maximum(P, 0.0, out=P)  # (F, EK) irradiance at normal incidence
-        lit = np.flatnonzero(P.max(axis=1) > 0.0)
-        P, u, d, f_node, f_cl = P[lit], u[lit], d[lit], fp[lit], fn[lit]
-        off = np.sqrt(((cent[f_cl] - tree.center[f_cl][:, None, :]) ** 2).sum(-1))
-        hot = (off > _CENTROID_ANGLE_RAD * d[:, None]).any(axis=1)
-        cold = np.flatnonzero(~hot)
-        _accumulate(out, f_node[cold], P[cold], np.maximum(u[cold] @ normals.T, 0.0))
-        hot = np.flatnonzero(hot)
-        if len(hot):  # each emitter-bounce from its own exitance-weighted centroid
-            uh = cent[f_cl[hot]] - nodes[f_node[hot]][:, None, :]  # (H, EK, 3)
-            uh /= np.sqrt((uh * uh).sum(-1))[..., None]
-            for k in range(EK):
-                _accumulate(out[:, k:k + 1], f_node[hot], P[hot, k:k + 1],
-                            np.maximum(uh[:, k] @ normals.T, 0.0))
-    if len(near_pt):  # near patches, split adaptively to small angular size
-        vis = ~geometry.occluded(nodes[near_pt], patches.centroid[ni])
-        near_pt, ni = near_pt[vis], ni[vis]
-        owner, u, omega = _near_pieces(patches.vertices[ni], nodes[near_pt],
-                                       settings.volume_sub_theta)
-        w = exitance[:, ni[owner]].T / math.pi * omega[:, None]  # (Q, EK) W/m^2
-        order = np.argsort(near_pt[owner], kind="stable")
-        _accumulate(out, near_pt[owner][order], w[order],
-                    np.maximum(u[order] @ normals.T, 0.0))
-    return out
-
-
-def _coherent_far(geometry, patches, tree, nodes, fp, fn):
-    """Visibility of far clusters, one ray each to the member patch nearest the
-    centre; a cluster where the rays to its children's and grandchildren's
-    representatives disagree with its own straddles a shadow edge (floor on both sides
-    of a wall, a wall seen through a door) and is replaced by its children,
-    recursively. Returns (point, node, visible) of the final elements."""
-    out_p, out_n, out_v = [], [], []
-    rep_pt = patches.centroid[tree.rep]
-    left, right = tree.left, tree.right
-    while len(fp):
-        own = ~geometry.occluded(nodes[fp], rep_pt[fn])
-        coherent = np.ones(len(fp), bool)
-        inner = np.flatnonzero(left[fn] >= 0)
-        if len(inner):
-            x, k = nodes[fp[inner]], fn[inner]
-            probes = [left[k], right[k]]
-            for child in (left[k], right[k]):  # grandchildren (the child itself at a leaf)
-                probes += [np.where(left[child] >= 0, left[child], child),
-                           np.where(right[child] >= 0, right[child], child)]
-            targets = np.concatenate([rep_pt[c] for c in probes])
-            seen = ~geometry.occluded(np.tile(x, (len(probes), 1)), targets)
-            same = (seen.reshape(len(probes), -1) == own[inner][None]).all(axis=0)
-            coherent[inner] = same
-        out_p.append(fp[coherent])
-        out_n.append(fn[coherent])
-        out_v.append(own[coherent])
-        split = ~coherent
-        fp = np.concatenate([fp[split], fp[split]])
-        fn = np.concatenate([left[fn[split]], right[fn[split]]])
-    if not out_p:
-        return fp, fn, np.zeros(0, bool)
-    return np.concatenate(out_p), np.concatenate(out_n), np.concatenate(out_v)
-
-
-def _accumulate(out, node, weight, cosines):
-    """out[m] += weight[rows of m].T @ cosines[rows of m] for each node m; node (R,)
-    sorted, weight (R, EK), cosines (R, S)."""
-    if len(node) == 0:
-        return
-    starts = np.flatnonzero(np.r_[True, node[1:] != node[:-1]])
-    ends = np.r_[starts[1:], len(node)]
-    for a, b in zip(starts, ends):
-        out[node[a]] += weight[a:b].T @ cosines[a:b]
-
-
-# Depth cap of the near-patch refinement: 4^8 pieces at most per patch (a node 1 mm
-# off a 1 m patch); nodes sit at least half a grid spacing off the room's faces.
-_MAX_NEAR_DEPTH = 8
-
-
-def _near_pieces(triangles: np.ndarray, x: np.ndarray, sub_theta: float):
-    """Pieces of the triangles (front sides as seen from x[m]), halved recursively where
-    a piece's radius exceeds sub_theta x its distance from x[m].
-
-    Returns (owner (Q,) triangle index, (Q, 3) unit direction to the piece's centroid,
-    (Q,) sr exact solid angle of the piece).
-    """
-    owners, dirs, omegas = [], [], []
-    tri, owner = np.asarray(triangles, float), np.arange(len(triangles))
-    for depth in range(_MAX_NEAR_DEPTH + 1):
-        R = tri - x[owner][:, None, :]
-        c = R.mean(axis=1)
-        dist = np.sqrt((c * c).sum(-1))
-        rad = np.sqrt(((R - c[:, None, :]) ** 2).sum(-1)).max(axis=1)
-        done = (rad <= sub_theta * dist) | (depth == _MAX_NEAR_DEPTH)
-        if done.any():
-            Rd = R[done]
-            nt = np.cross(Rd[:, 1] - Rd[:, 0], Rd[:, 2] - Rd[:, 0])
-            omegas.append(np.where((nt * Rd[:, 0]).sum(-1) < 0.0,
-                                   triangle_solid_angle(Rd), 0.0))
-            dirs.append(c[done] / np.maximum(dist[done], 1e-300)[:, None])
-            owners.append(owner[done])
-        if done.all():
-            break
-        tri, parent = subdivide_triangles(tri[~done], 2)
-        owner = owner[~done][parent]
-    return np.concatenate(owners), np.concatenate(dirs), np.concatenate(omegas)
