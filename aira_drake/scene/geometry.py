@@ -258,6 +258,23 @@ class SceneGeometry:
         dist = np.where(hit, np.where(grazing, 0.0, np.maximum(t, 0.0)), np.inf)
         return tri, dist
 
+    def first_hit_barycentric(self, origins_W, unit_directions_W):
+        """first_hit for unit directions, in Embree's float32 throughout (~1e-5 m here),
+        with the hit's barycentric weights of the triangle's vertices 1 and 2.
+
+        Returns (N,) triangle index or -1, (N,) m distance (inf for a miss), and (N,)
+        u, v."""
+        o = np.asarray(origins_W, float).reshape(-1, 3)
+        n = len(o)
+        if n == 0 or self._empty:
+            return (np.full(n, -1, np.int64), np.full(n, np.inf), np.zeros(n),
+                    np.zeros(n))
+        hit = self._embree.run(o, np.asarray(unit_directions_W, float).reshape(-1, 3),
+                               output=1)
+        tri = np.asarray(hit["primID"], np.int64)
+        dist = np.where(tri >= 0, hit["tfar"].astype(float) / self._embree.scale, np.inf)
+        return tri, dist, hit["u"].astype(float), hit["v"].astype(float)
+
     def occluded(self, p_from_W, p_to_W) -> np.ndarray:
         """(N,) bool: the straight segment p_from -> p_to crosses an optical surface.
 

@@ -12,11 +12,8 @@ import pytest
 import trimesh
 
 from aira_drake.scene import schema as sc
-from aira_drake.light.reflections.clusters import (ClusterTree, cluster_coefficients,
-                                                   far_field_basis)
-from aira_drake.light.reflections.kernels import (patch_gather_factors,
-                                                  point_to_triangle_form_factor,
-                                                  triangle_solid_angle)
+from aira_drake.light.reflections.gather import SurfaceLight, gather
+from aira_drake.light.reflections.kernels import point_to_triangle_form_factor
 from aira_drake.light.reflections.model import ReflectionModel
 from aira_drake.light.reflections.octahedral import (octahedral_decode, octahedral_encode,
                                                      octahedral_normals, octahedral_weights)
@@ -105,35 +102,6 @@ def test_polygon_kernel_clips_at_the_receiver_plane(seed):
     assert F == pytest.approx(quadrature_form_factor(np.zeros(3), n, tri), rel=3e-3)
 
 
-def test_triangle_solid_angle_of_an_octant():
-    R = np.eye(3)[None] * np.array([1.0, 2.0, 0.5])[None, :, None]
-    assert triangle_solid_angle(R)[0] == pytest.approx(math.pi / 2, rel=1e-12)
-
-
-def test_multipole_expansion_is_third_order():
-    rng = np.random.default_rng(4)
-    base = rng.normal(size=(6, 3, 3)) * 0.5
-    x = np.array([[0.3, 2.0, 1.0]])
-    n = np.array([[0.0, -0.6, -0.8]])
-    B = rng.uniform(0.5, 2.0, (1, 6))
-    errors = []
-    for scale in (0.4, 0.2, 0.1):
-        patches = Patches(base * scale, np.full(6, 0.5), np.arange(6))
-        tree = ClusterTree.build(patches)
-        coef = cluster_coefficients(tree, patches, B)[0, 0]  # the root
-        approx = (far_field_basis(x - tree.center[0], n) @ coef)[0]
-        exact = 0.0
-        for i in range(6):  # unclamped kernel on 1600 pieces of each triangle
-            sub, _ = subdivide_triangles(patches.vertices[i][None], 40)
-            d = x - sub.mean(axis=1)
-            d2 = (d * d).sum(1)
-            exact += float((B[0, i] * patches.area[i] / len(sub) * (d @ patches.normal[i])
-                            * -(d @ n[0]) / (math.pi * d2 * d2)).sum())
-        errors.append(abs(approx / exact - 1.0))
-    assert errors[0] < 0.01
-    assert errors[1] < errors[0] / 6 and errors[2] < errors[1] / 6  # ~8x per halving
-
-
 # ----------------------------------------------------------------------------------
 # Form factors (Howell C-11, C-14) with the transfer kernel.
 # ----------------------------------------------------------------------------------
@@ -204,18 +172,20 @@ def test_first_bounce_over_a_plane_matches_closed_form(order):
     src = emitter([0.2, 0.1, h], [0, 0, -1], pattern=LambertianPattern(order))
     I0 = (order + 1) / (2 * math.pi)  # W/sr on the axis for 1 W
     exact = 2 * rho * I0 / ((order + 5) * h * h)  # optics.md; the tail beyond 6 h < 1e-4
-    errors = []
-    for refinement in (1.0, 0.5, 0.25):
-        model = ReflectionModel.build(
-            geometry, [src], ReflectionSettings(bounces=1, emitter_refinement=refinement))
-        E = model.reflected_irradiance_reference(src.p_WS[None], [[0, 0, -1.0]])
-        assert E.shape == (1, 1)
-        errors.append(E[0, 0] / exact - 1.0)
-        # above the flat plane the volume has no nodes: the fast path is the reference
-        np.testing.assert_array_equal(model.reflected_irradiance(src.p_WS[None],
-                                                                 [[0, 0, -1.0]]), E)
-    assert abs(errors[1]) < 0.02  # the default refinement: first bounce within 2 %
-    assert abs(errors[2]) < abs(errors[1]) < abs(errors[0])  # converges
+    model = ReflectionModel.build(geometry, [src], ReflectionSettings(bounces=1))
+    E = model.reflected_irradiance_reference(src.p_WS[None], [[0, 0, -1.0]])
+    assert E.shape == (1, 1)
+    # above the flat plane the volume has no nodes: the fast path is the reference
+    np.testing.assert_array_equal(model.reflected_irradiance(src.p_WS[None],
+                                                             [[0, 0, -1.0]]), E)
+    assert E[0, 0] == pytest.approx(exact, rel=2e-3)  # the default 16384 rays
+    # the first bounce is traced at each ray's hit point: the patches do not enter
+    coarse = ReflectionModel.build(geometry, [src], ReflectionSettings(
+        bounces=1, emitter_refinement=4.0, shadow_patch_m=10.0))
+    assert len(coarse.patches) < len(model.patches)
+    np.testing.assert_allclose(
+        coarse.reflected_irradiance_reference(src.p_WS[None], [[0, 0, -1.0]]), E,
+        rtol=1e-12)
 
 
 # ----------------------------------------------------------------------------------
@@ -379,8 +349,7 @@ def test_fast_path_matches_the_reference(divided_room):
     assert rms < 0.08 and np.abs(rel).max() < 0.35
     # halving the node spacing reduces the error
     fine = IrradianceVolume.build(
-        geometry, model.patches, model.exitance_w_m2,
-        dataclasses.replace(model.settings, volume_spacing_m=0.25))
+        geometry, model.light, dataclasses.replace(model.settings, volume_spacing_m=0.25))
     fast_fine = fine.irradiance(geometry, p, n)[0].sum(0)
     assert np.sqrt(np.mean((fast_fine / ref - 1.0) ** 2)) < 0.7 * rms
     # Behind the wall, facing it, the light comes through the door only; visibility per
@@ -409,16 +378,56 @@ def test_other_responses_and_fov_use_the_reference(divided_room):
 def test_fov_cut_off_over_a_uniformly_lit_plane():
     """Uniform exitance B on a large plane: E = B sin^2(FOV) on a receiver facing it."""
     # the receiver 1 m up sees at most 1.73 m out (60 deg): a 10 m square is infinite
-    geometry = mesh_geometry([quad_mesh([-5, -5, 0], [10, 0, 0], [0, 10, 0], 10)], 1.0)
-    settings = ReflectionSettings(bounces=1, patch_size_m=1.0)
-    patches = make_patches(geometry, [], settings)
-    x, nrm = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
+    rho = 0.5
+    geometry = mesh_geometry([quad_mesh([-5, -5, 0], [10, 0, 0], [0, 10, 0], 10)], rho)
+    patches = make_patches(geometry, [], ReflectionSettings(patch_size_m=1.0))
+    # bounce 2 reads the patches: 1 W/m^2 incident on each, so B = rho W/m^2
+    incident = np.zeros((1, 2, len(patches)))
+    incident[0, 1] = 1.0
+    below = emitter([0.0, 0.0, -1.0])  # behind the plane: no direct light on it
+    light = SurfaceLight(geometry, [below], patches, incident)
+    x, nrm = np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
     for fov in (30.0, 60.0):
-        f = patch_gather_factors(patches, np.arange(len(patches)),
-                                 np.tile(x, (len(patches), 1)),
-                                 np.tile(nrm, (len(patches), 1)), fov_deg=fov,
-                                 subdivision=3)
-        assert f.sum() == pytest.approx(math.sin(math.radians(fov)) ** 2, rel=0.02)
+        E = gather(light, x, nrm, 16384, fov_deg=fov)[0, :, 0]
+        assert E[0] == 0.0
+        assert E[1] == pytest.approx(rho * math.sin(math.radians(fov)) ** 2, rel=0.01)
+    # a response other than the cosine: r = cos^2 gives B (2 / 3) over the hemisphere
+    E = gather(light, x, nrm, 16384, angular_response=lambda c: c**2)[0, 1, 0]
+    assert E == pytest.approx(rho * 2.0 / 3.0, rel=0.01)
+
+
+def test_patch_tree_finds_the_patch_under_a_point(divided_room):
+    geometry, sources, model = divided_room
+    patches, rng = model.patches, np.random.default_rng(5)
+    pick = rng.choice(len(patches), 500)
+    w = rng.dirichlet([1.0, 1.0, 1.0], len(pick))
+    points = np.einsum("pk,pkj->pj", w, patches.vertices[pick])
+    np.testing.assert_array_equal(patches.tree.locate(patches.face[pick], points), pick)
+    assert patches.tree.node_child.max() > 0  # refined patches were descended into
+
+
+def test_the_gather_converges_in_the_number_of_rays(divided_room):
+    # Behind the wall, facing it: the first bounce arrives through the door, near the
+    # receiver's horizon, the quadrature's hardest case.
+    geometry, sources, model = divided_room
+    p, n = np.array([[1.2, -1.5, 1.2]]), np.array([[-1.0, 0.0, 0.0]])
+    E = {rays: gather(model.light, p, n, rays)[0, 0, 0] for rays in (1024, 16384, 65536)}
+    assert E[65536] > 0.0
+    assert abs(E[16384] / E[65536] - 1.0) < 0.02
+    assert abs(E[16384] / E[65536] - 1.0) < abs(E[1024] / E[65536] - 1.0)
+
+
+def test_shadow_edges_are_refined(divided_room):
+    geometry, sources, model = divided_room
+    coarse = make_patches(geometry, sources, dataclasses.replace(
+        model.settings, shadow_patch_m=10.0))
+    assert len(model.patches) > len(coarse)
+    # every patch left whole is lit alike at its 16 test points, or too small to split
+    from aira_drake.light.reflections.patches import _across_shadow_edge
+    straddling = _across_shadow_edge(geometry, sources, model.patches.vertices,
+                                     model.settings)
+    assert not straddling.any()
+    assert _across_shadow_edge(geometry, sources, coarse.vertices, model.settings).any()
 
 
 def test_emitter_power_scale_is_linear(divided_room):

@@ -96,28 +96,28 @@ class SurfaceLight:
         self._face_normal = np.asarray(geometry.mesh.face_normals, float).reshape(-1, 3)
 
     def radiance(self, origins_W, directions_W) -> np.ndarray:
-        """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray towards its
-        origin, bounce order 1 .. K; 0 where a ray escapes or meets a surface's back."""
+        """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray (unit
+        directions) towards its origin, bounce order 1 .. K; 0 where a ray escapes or
+        meets a surface's back."""
         o = np.asarray(origins_W, float).reshape(-1, 3)
         d = np.asarray(directions_W, float).reshape(-1, 3)
         E, K = len(self.emitters), self.bounces
         out = np.zeros((E, K, len(o)))
         if K == 0 or not len(o):
             return out
-        tri, dist = self.geometry.first_hit(o, d)
-        safe = np.where(tri >= 0, tri, 0)
-        normal = self._face_normal[safe]
+        tri, dist, u, v = self.geometry.first_hit_barycentric(o, d)
+        normal = self._face_normal[np.where(tri >= 0, tri, 0)]
         front = np.flatnonzero((tri >= 0) & ((d * normal).sum(axis=1) < 0.0))
         if not len(front):
             return out
-        face = tri[front]
+        face, normal = tri[front], normal[front]
         point = o[front] + d[front] * dist[front, None]
         rho_pi = self.geometry.reflectance[face] / math.pi
         for e, emitter in enumerate(self.emitters):
             out[e, 0, front] = rho_pi * direct_irradiance(self.geometry, [emitter], point,
-                                                          normal[front])
+                                                          normal)
         if K > 1:
-            patch = self.patches.tree.locate(face, point)
+            patch = self.patches.tree.locate(face, point, (u[front], v[front]))
             on = patch >= 0
             out[:, 1:, front[on]] = (rho_pi[on]
                                      * self.incident_w_m2[:, 1:K, patch[on]])

@@ -129,12 +129,13 @@ class PatchTree:
     _FIELDS = ("face_vertices", "face_n", "face_root", "node_vertices", "node_child",
                "node_patch")
 
-    def locate(self, face, points_W) -> np.ndarray:
+    def locate(self, face, points_W, st=None) -> np.ndarray:
         """(N,) index of the patch under each point lying on scene triangle face[i]
-        (-1 for none); one descent step per refinement level."""
+        (-1 for none); one descent step per refinement level. st: the points'
+        barycentric weights (s, t) in their triangles where already known."""
         face = np.asarray(face, np.int64)
         p = np.asarray(points_W, float).reshape(-1, 3)
-        s, t = barycentric_st(self.face_vertices[face], p)
+        s, t = barycentric_st(self.face_vertices[face], p) if st is None else st
         node = self.face_root[face] + template_index(s, t, self.face_n[face])
         active = np.flatnonzero(self.node_child[node] >= 0)
         while len(active):
@@ -266,3 +267,15 @@ def _across_shadow_edge(geometry, emitters, v: np.ndarray, settings) -> np.ndarr
         dark = (candidate & blocked).reshape(-1, q)
         out[idx] |= lit.any(axis=1) & dark.any(axis=1)
     return out
+
+
+def optical_geometry_from_mesh(mesh: trimesh.Trimesh, reflectance) -> SceneGeometry:
+    """A SceneGeometry for the optics alone from any triangle mesh.
+
+    For closed-form checks (an integrating sphere, a lone plane): the face normals must
+    already face free space (e.g. ``mesh.invert()`` for the inside of a sphere), and
+    ``reflectance`` is a scalar or (F,) per face. No station, no collision objects.
+    """
+    rho = np.broadcast_to(np.asarray(reflectance, float), (len(mesh.faces),)).copy()
+    return SceneGeometry(mesh, rho, np.zeros(len(mesh.faces), np.int64), ["mesh"], None,
+                         [])

@@ -35,9 +35,13 @@ class ReflectionSettings:
     # a receiver near its horizon through a door needs many: in nlos_env4, facing the
     # dividing wall 0.6 m from it, 4096 rays are 15 % low against Mitsuba, 16384 1 %.
     gather_rays: int = 16384
-    # Fast path (volume.py): irradiance volume node spacing, m. 0.5 m keeps los_hall
-    # at 21600 nodes (7 MB of float32 probes per emitter-bounce).
+    # Fast path (volume.py): irradiance volume node spacing, m (the NLOS rooms: 1820
+    # nodes in nlos_env4) ...
     volume_spacing_m: float = 0.5
+    # ... coarser where the scene's box would need more nodes than this: each node
+    # costs a gather of volume_rays rays (~5 ms on one core). los_hall (30 x 30 x 3 m)
+    # then gets 0.72 m.
+    max_volume_nodes: int = 8000
     # Rays per volume node (spread evenly over the sphere), gathered once for all of
     # the node's receiver normals.
     volume_rays: int = 2048
@@ -52,7 +56,7 @@ class ReflectionSettings:
         if self.volume_normal_side < 3 or self.volume_normal_side % 2 == 0:
             raise ValueError("volume_normal_side must be odd and >= 3, got "
                              f"{self.volume_normal_side}")
-        for name in ("max_base_patches", "gather_rays", "volume_rays"):
+        for name in ("max_base_patches", "gather_rays", "volume_rays", "max_volume_nodes"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("patch_size_m", "emitter_refinement", "min_patch_m",

@@ -94,8 +94,12 @@ class IrradianceVolume:
         E, K = len(light.emitters), light.bounces
         v = light.patches.vertices.reshape(-1, 3)
         lo, hi = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
-        dims = np.maximum(1, np.ceil((hi - lo) / settings.volume_spacing_m - 1e-9)
-                          ).astype(np.int64)
+        spacing = settings.volume_spacing_m
+        for _ in range(32):  # coarser where the box would need more than max nodes
+            dims = np.maximum(1, np.ceil((hi - lo) / spacing - 1e-9)).astype(np.int64)
+            if np.prod(dims) <= settings.max_volume_nodes:
+                break
+            spacing *= 1.02 * (np.prod(dims) / settings.max_volume_nodes) ** (1.0 / 3.0)
         n_nodes = int(np.prod(dims))
         vol = cls(lo, hi, dims, np.zeros((n_nodes, E * K, settings.volume_normal_side**2),
                                          np.float32),
