@@ -343,22 +343,20 @@ def test_fast_path_matches_the_reference(divided_room):
     ref = model.reflected_irradiance_reference(p, n).sum(0)
     fast = model.reflected_irradiance(p, n).sum(0)
     rel = fast / ref - 1.0
-    # the worst points lie in the door's penumbra, where the field changes 2x between
-    # nodes 0.5 m apart (a cluster straddling the wall once leaked +55 % here)
+    # the target for the fast path: 3 % rms, 8 % max (measured 2.6 %, 6.2 %)
     rms = np.sqrt(np.mean(rel**2))
-    assert rms < 0.08 and np.abs(rel).max() < 0.35
-    # halving the node spacing reduces the error
-    fine = IrradianceVolume.build(
-        geometry, model.light, dataclasses.replace(model.settings, volume_spacing_m=0.25))
-    fast_fine = fine.irradiance(geometry, p, n)[0].sum(0)
-    assert np.sqrt(np.mean((fast_fine / ref - 1.0) ** 2)) < 0.7 * rms
-    # Behind the wall, facing it, the light comes through the door only; visibility per
-    # cluster (not per patch) makes this penumbra the fast path's worst case (+26 %;
-    # clusters straddling the wall gave +42 % before their visibility was checked).
+    assert rms < 0.03 and np.abs(rel).max() < 0.08
+    # the bricks do it: without them, 6.3 % rms and 31 % max in the door's penumbra
+    plain = IrradianceVolume.build(geometry, model.light, dataclasses.replace(
+        model.settings, volume_refine_tolerance=1e9))
+    assert plain.n_bricks == 0
+    rel_plain = plain.irradiance(geometry, p, n)[0].sum(0) / ref - 1.0
+    assert np.sqrt(np.mean(rel_plain**2)) > 1.5 * rms
+    # Behind the wall, facing it, the light comes through the door only (-0.7 %).
     shadow = np.array([[1.2, -1.5, 1.2]]), np.array([[-1.0, 0.0, 0.0]])
     np.testing.assert_allclose(model.reflected_irradiance(*shadow).sum(),
                                model.reflected_irradiance_reference(*shadow).sum(),
-                               rtol=0.35)
+                               rtol=0.03)
 
 
 def test_other_responses_and_fov_use_the_reference(divided_room):
@@ -459,15 +457,17 @@ def test_octahedral_map_round_trip_and_axes():
         np.testing.assert_allclose(samples[idx[0]].T @ w[0], axis, atol=1e-12)
 
 
-def test_scalar_and_vectorised_stencils_agree(divided_room):
-    vol = divided_room[2].volume
-    rng = np.random.default_rng(5)
-    p = rng.uniform(vol.lo - 0.3, vol.hi + 0.3, (20, 3))
-    n = rng.normal(size=(20, 3))
-    n /= np.linalg.norm(n, axis=1)[:, None]
-    side = ReflectionSettings().volume_normal_side
-    for a, b in zip(vol._weights(p, n, side), vol._weights_scalar(p, n, side)):
-        np.testing.assert_allclose(a, b, atol=1e-12)
+def test_bricks_refine_where_the_field_bends(divided_room):
+    geometry, _, model = divided_room
+    vol = model.volume
+    assert 0 < vol.n_bricks < len(vol.clear)
+    # a brick's centre node is the cell centre's own gather: the query there returns it
+    cell = int(np.flatnonzero(vol.cell_brick >= 0)[0])
+    row = int(np.prod(vol.dims)) + 27 * int(vol.cell_brick[cell]) + 13
+    ijk = np.array(np.unravel_index(cell, tuple(vol.dims - 1)))
+    np.testing.assert_allclose(vol.positions[row], vol.origin + (ijk + 0.5) * vol.step)
+    flat, w, _ = vol._stencil(vol.positions[row][None])
+    assert row in flat[0] and w[0, list(flat[0]).index(row)] == pytest.approx(1.0)
 
 
 def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
@@ -484,7 +484,8 @@ def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
         n = rng.normal(size=(3, 3))
         n /= np.linalg.norm(n, axis=1)[:, None]
         few = vol._irradiance_few(p, n, side)
-        flat, w, sidx, sw, check = vol._weights(p, n, side)
+        flat, w, check = vol._stencil(p)
+        sidx, sw = octahedral_weights(n, side)
         if few is None:
             assert check.any() or not (w * vol.valid[flat]).sum(axis=1).all()
             continue
@@ -522,8 +523,13 @@ def test_points_inside_the_wall_are_found(divided_room):
     in_wall = (np.abs(p[:, 0] - 0.5) < 0.15) & (p[:, 1] < 1.0)
     assert 10 < in_wall.sum() < 190
     np.testing.assert_array_equal(_inside_solid(geometry, p), in_wall)
-    # with 0.5 m node spacing no node falls inside the 0.3 m wall here
-    assert divided_room[2].volume.valid.all()
+    # the volume's nodes inside the wall are marked invalid, and only those
+    vol = divided_room[2].volume
+    x = vol.positions
+    inside = (np.abs(x[:, 0] - 0.5) < 0.15) & (x[:, 1] < 1.0)
+    on_face = (np.abs(np.abs(x[:, 0] - 0.5) - 0.15) < 1e-3) | (np.abs(x[:, 1] - 1.0) < 1e-3)
+    assert inside.any()
+    np.testing.assert_array_equal(vol.valid[~on_face], ~inside[~on_face])
 
 
 def test_cache_round_trip_and_invalidation(tmp_path):

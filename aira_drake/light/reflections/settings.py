@@ -45,6 +45,15 @@ class ReflectionSettings:
     # Rays per volume node (spread evenly over the sphere), gathered once for all of
     # the node's receiver normals.
     volume_rays: int = 2048
+    # m, the outer nodes' distance from the scene box's faces (the room's walls): the
+    # fast path's accuracy target holds from 0.1 m off any surface (issue 11).
+    volume_margin_m: float = 0.1
+    # A cell whose centre trilinear interpolation misses by more than this (relative)
+    # gets a brick of 27 nodes at half the spacing (volume.py, step 3).
+    volume_refine_tolerance: float = 0.05
+    # ... the worst cells first, at most this many bricks (each costs 18 gathers):
+    # nlos_env4 uses 817 of its 1440 cells.
+    max_volume_bricks: int = 1000
     # Receiver normals per node: a side x side octahedral grid (octahedral.py), odd so
     # that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
     # 169 normals ~0.13 rad apart halve the error of 9 x 9 (measured, los_hall).
@@ -56,10 +65,12 @@ class ReflectionSettings:
         if self.volume_normal_side < 3 or self.volume_normal_side % 2 == 0:
             raise ValueError("volume_normal_side must be odd and >= 3, got "
                              f"{self.volume_normal_side}")
-        for name in ("max_base_patches", "gather_rays", "volume_rays", "max_volume_nodes"):
+        for name in ("max_base_patches", "gather_rays", "volume_rays", "max_volume_nodes",
+                     "max_volume_bricks"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("patch_size_m", "emitter_refinement", "min_patch_m",
-                     "shadow_patch_m", "near_factor", "volume_spacing_m"):
+                     "shadow_patch_m", "near_factor", "volume_spacing_m",
+                     "volume_refine_tolerance", "volume_margin_m"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
