@@ -56,7 +56,15 @@ import numpy as np
 from aira_drake.light import emitters as emitters_mod
 from aira_drake.scene import schema as scene_mod
 
+# The variants the adapter supports. scalar_rgb: one path at a time, needs nothing but
+# the wheel (the default, and what CI uses). llvm_ad_rgb: vectorised over all samples
+# of a render and JIT-compiled by Dr.Jit's LLVM backend, which needs a libLLVM that
+# selects llvm.maximum on x86: LLVM 15 aborts the process ("Cannot select fmaximum"),
+# 14 is refused as too old, 19 works (Debian 12: apt-get install libllvm19; Dr.Jit
+# finds it, or set DRJIT_LIBLLVM_PATH). See llvm_variant_works.
 MITSUBA_VARIANT = "scalar_rgb"
+JIT_VARIANT = "llvm_ad_rgb"
+SUPPORTED_VARIANTS = (MITSUBA_VARIANT, JIT_VARIANT)
 
 # m, radius of the irradiance-meter disk (see the module docstring for the bias).
 RECEIVER_RADIUS_M = 1e-3
@@ -81,14 +89,91 @@ _SAMPLING_BINS = 2048
 _SAMPLING_UNIFORM_SHARE = 0.05
 
 
-def import_mitsuba():
-    """The mitsuba module with MITSUBA_VARIANT set (ImportError if not installed)."""
+def import_mitsuba(variant: str = MITSUBA_VARIANT):
+    """The mitsuba module with `variant` set (ImportError if not installed).
+
+    The variant is global to the process, and an object built in one variant cannot
+    be used in another: build a scene and render it with one variant
+    (:func:`mitsuba_for` sets the variant of an existing object back)."""
+    if variant not in SUPPORTED_VARIANTS:
+        raise ValueError(f"Mitsuba variant {variant!r}: the adapter supports "
+                         + ", ".join(SUPPORTED_VARIANTS))
     import mitsuba as mi
 
-    if mi.variant() != MITSUBA_VARIANT:
-        mi.set_variant(MITSUBA_VARIANT)
+    if mi.variant() != variant:
+        mi.set_variant(variant)
     mi.set_log_level(mi.LogLevel.Error)  # not the sample-count rounding
     return mi
+
+
+def active_mitsuba():
+    """The mitsuba module with the variant already set, if a supported one, else
+    MITSUBA_VARIANT: what the helpers below build with, inside mitsuba_scene_dict."""
+    import mitsuba as mi
+
+    return mi if mi.variant() in SUPPORTED_VARIANTS else import_mitsuba()
+
+
+def variant_of(obj) -> str:
+    """The supported variant whose classes `obj` (a scene, sensor, shape, emitter or
+    integrator) belongs to."""
+    import sys
+
+    for variant in SUPPORTED_VARIANTS:
+        m = sys.modules.get(f"mitsuba.{variant}")
+        if m is not None and isinstance(
+                obj, (m.Scene, m.Sensor, m.Shape, m.Emitter, m.Integrator)):
+            return variant
+    raise ValueError(f"{obj!r} is not an object of a supported Mitsuba variant")
+
+
+def mitsuba_for(obj):
+    """The mitsuba module with the variant of `obj` set."""
+    return import_mitsuba(variant_of(obj))
+
+
+# The subprocess that llvm_variant_works runs: a small room with a box and our
+# emitter, rendered to depth 3 (a failing LLVM aborts the process, hence a child).
+_LLVM_PROBE = """
+from aira_drake.light import mitsuba_scene as ms
+from aira_drake.scene import schema as sc
+scene = sc.Scene(room=sc.Room(min=[0, 0, 0], max=[3, 2, 2]),
+                 boxes=[sc.Box(center=[2.0, 1.0, 0.3], size=[0.4, 0.4, 0.6])],
+                 emitters=[sc.Emitter(position=[1.0, 1.0, 0.05], direction=[0, 0, 1],
+                                      pattern=sc.Lambertian(order=1.0))])
+mi = ms.import_mitsuba(ms.JIT_VARIANT)
+s = ms.load_mitsuba_scene(scene, [([1.5, 1.0, 1.0], [0, 0, -1])], variant=ms.JIT_VARIANT)
+integrator = mi.load_dict({"type": "path", "max_depth": 3, "hide_emitters": True})
+value = float(mi.render(s, sensor=s.sensors()[0], integrator=integrator, spp=256).numpy().ravel()[0])
+assert value > 0.0, value
+print("ok")
+"""
+
+
+@functools.cache
+def llvm_variant_works() -> bool:
+    """Whether JIT_VARIANT renders our scenes here (once per process, in a child
+    process of a few seconds: a libLLVM that cannot compile the kernels aborts)."""
+    import os
+    import subprocess
+    import sys
+
+    from aira_drake.paths import REPO_ROOT
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(REPO_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    try:
+        done = subprocess.run([sys.executable, "-c", _LLVM_PROBE], env=env,
+                              capture_output=True, text=True, timeout=300)
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return done.returncode == 0 and done.stdout.strip().endswith("ok")
+
+
+def fastest_variant() -> str:
+    """JIT_VARIANT where it works here, else MITSUBA_VARIANT."""
+    return JIT_VARIANT if llvm_variant_works() else MITSUBA_VARIANT
 
 
 # ----------------------------------------------------------------------------------
@@ -138,17 +223,22 @@ def tabulated_intensity_per_watt(angles_deg, relative_intensity):
     return intensity
 
 
+def lambertian_order_of(pattern_config) -> float | None:
+    """m of a !Lambertian pattern (given as order or half-power angle), else None."""
+    if not isinstance(pattern_config, scene_mod.Lambertian):
+        return None
+    if pattern_config.order is not None:
+        return float(pattern_config.order)
+    phi = math.radians(pattern_config.half_power_angle_deg)
+    return -math.log(2.0) / math.log(math.cos(phi))
+
+
 def pattern_intensity_per_watt(pattern_config, point_emitter=None):
     """cos(theta) -> I / P [W/sr / W] for a scene pattern: Lambertian and Tabulated
     written out here; a PaperSource from `point_emitter` (emitters.PointEmitter), the
     project's definition of the paper's light fields."""
     if isinstance(pattern_config, scene_mod.Lambertian):
-        if pattern_config.order is not None:
-            order = float(pattern_config.order)
-        else:
-            phi = math.radians(pattern_config.half_power_angle_deg)
-            order = -math.log(2.0) / math.log(math.cos(phi))
-        return lambertian_intensity_per_watt(order)
+        return lambertian_intensity_per_watt(lambertian_order_of(pattern_config))
     if isinstance(pattern_config, scene_mod.Tabulated):
         return tabulated_intensity_per_watt(pattern_config.angles_deg,
                                             pattern_config.relative_intensity)
@@ -221,6 +311,9 @@ class PointPatternSource:
     radiant_power_w: float  # W
     intensity_per_watt: object  # cos(theta) -> I / P [W/sr / W]
     glass: GlassPad | None = None  # the station glass above the source, if any
+    # m of a Lambertian pattern (None: another pattern): the vectorised plugin writes
+    # cos^m out instead of interpolating a table
+    lambertian_order: float | None = None
 
     def intensity_w_sr(self, u_W) -> float:
         """W/sr radiated along the unit direction u_W, glass included."""
@@ -254,8 +347,8 @@ def _cos_theta_sampling_table(source: PointPatternSource):
 
 @functools.cache
 def _emitter_class():
-    """The mi.Emitter subclass (defined once mitsuba is imported)."""
-    mi = import_mitsuba()
+    """The scalar_rgb mi.Emitter subclass (defined once mitsuba is imported)."""
+    mi = import_mitsuba(MITSUBA_VARIANT)
 
     class PointPatternEmitter(mi.Emitter):
         """Delta-position emitter radiating a PointPatternSource (see module doc)."""
@@ -340,10 +433,145 @@ def _emitter_class():
     return PointPatternEmitter
 
 
-def point_pattern_emitter(source: PointPatternSource):
+def _pattern_table(source: PointPatternSource) -> np.ndarray:
+    """(PATTERN_TABLE_POINTS,) I / P [W/sr / W] at theta = 0 .. pi in equal steps:
+    what the vectorised plugin interpolates linearly for a pattern other than a
+    Lambertian (the scalar function at the grid points; as fine as the scalar
+    plugin's own table of a paper source)."""
+    theta = np.linspace(0.0, math.pi, PATTERN_TABLE_POINTS)
+    return np.array([source.intensity_per_watt(c) for c in np.cos(theta)], np.float64)
+
+
+@functools.cache
+def _jit_emitter_class():
+    """The JIT_VARIANT mi.Emitter subclass: the same source as _emitter_class, written
+    in Dr.Jit arrays (each method gets every lane of a render at once)."""
+    mi = import_mitsuba(JIT_VARIANT)
+    import drjit as dr
+
+    class PointPatternEmitterJit(mi.Emitter):
+        """Delta-position emitter radiating a PointPatternSource, vectorised."""
+
+        def __init__(self, props, source: PointPatternSource):
+            super().__init__(props)
+            self.source = source
+            self.m_flags = mi.EmitterFlags.DeltaPosition
+            self.m_needs_sample_3 = False
+            self._p_scalar = mi.ScalarPoint3f(*source.p_WS)
+            self._axis = mi.ScalarVector3f(*source.axis_W)
+            t1, t2 = _frame(source.axis_W)
+            self._t1, self._t2 = mi.ScalarVector3f(*t1), mi.ScalarVector3f(*t2)
+            self._order = source.lambertian_order
+            if self._order is None:
+                self._table = mi.Float(_pattern_table(source))
+            cdf, probability = _cos_theta_sampling_table(source)
+            self._bins = mi.DiscreteDistribution(mi.Float(probability))
+
+        def _intensity_w_sr(self, u_W):
+            """W/sr along the unit directions u_W (leaving the source), glass included."""
+            c = dr.dot(u_W, self._axis)
+            if self._order is not None:
+                k = (self._order + 1.0) / (2.0 * math.pi)
+                m = self._order
+                # an integer order as products (exact), else exp(m log c)
+                power = (dr.power(c, int(m)) if m == int(m)
+                         else dr.power(dr.maximum(c, 1e-30), m))
+                per_watt = dr.select(c > 0.0, k * power, 0.0)
+            else:
+                steps = (PATTERN_TABLE_POINTS - 1) / math.pi
+                x = dr.acos(dr.clip(c, -1.0, 1.0)) * steps
+                i = dr.minimum(mi.UInt32(x), PATTERN_TABLE_POINTS - 2)
+                w = x - mi.Float(i)
+                per_watt = ((1.0 - w) * dr.gather(mi.Float, self._table, i)
+                            + w * dr.gather(mi.Float, self._table, i + 1))
+            value = self.source.radiant_power_w * per_watt
+            glass = self.source.glass
+            if glass is not None:
+                cx, cy, cz = glass.center_W
+                t = (cz - self.source.p_WS[2]) / dr.select(u_W.z != 0.0, u_W.z, 1.0)
+                hx = self.source.p_WS[0] + t * u_W.x - cx
+                hy = self.source.p_WS[1] + t * u_W.y - cy
+                cs, sn = math.cos(glass.yaw_rad), math.sin(glass.yaw_rad)
+                inside = ((u_W.z != 0.0) & (t >= 0.0)
+                          & (dr.abs(cs * hx + sn * hy) <= glass.half_size[0])
+                          & (dr.abs(-sn * hx + cs * hy) <= glass.half_size[1]))
+                value = dr.select(inside, glass.transmittance * value, value)
+            return value
+
+        # -- next-event estimation: the path tracer's only use of a delta emitter
+        def sample_direction(self, it, sample, active=True):
+            to_source = mi.Point3f(self._p_scalar) - it.p
+            dist = dr.norm(to_source)
+            inv = dr.rcp(dist)
+            d = to_source * inv
+            value = self._intensity_w_sr(-d) * inv * inv
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = mi.Point3f(self._p_scalar)
+            ds.time = it.time
+            ds.pdf = 1.0
+            ds.delta = True
+            ds.d = d
+            ds.dist = dist
+            ds.emitter = mi.EmitterPtr(self)
+            return ds, mi.Color3f(dr.select(active, value, 0.0))
+
+        def pdf_direction(self, it, ds, active=True):
+            return mi.Float(0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            return mi.Color3f(0.0)
+
+        def eval(self, si, active=True):
+            return mi.Color3f(0.0)  # a point is never hit
+
+        # -- light tracing: the density of the scalar plugin, by its discrete bins
+        def sample_ray(self, time_, sample1, sample2, sample3, active=True):
+            k, within, bin_probability = self._bins.sample_reuse_pmf(sample2.x, active)
+            bin_width = 2.0 / _SAMPLING_BINS
+            mu = -1.0 + (mi.Float(k) + within) * bin_width
+            phi = 2.0 * math.pi * sample2.y
+            s = dr.safe_sqrt(1.0 - mu * mu)
+            u_W = (mu * mi.Vector3f(self._axis)
+                   + s * (dr.cos(phi) * mi.Vector3f(self._t1)
+                          + dr.sin(phi) * mi.Vector3f(self._t2)))
+            pdf_sr = bin_probability / bin_width / (2.0 * math.pi)
+            weight = self._intensity_w_sr(u_W) / pdf_sr
+            ray = mi.Ray3f(mi.Point3f(self._p_scalar), u_W, time_, mi.Color0f())
+            return ray, mi.Color3f(dr.select(active, weight, 0.0))
+
+        def sample_position(self, time_, sample, active=True):
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = mi.Point3f(self._p_scalar)
+            ps.n = mi.Normal3f(self._axis)
+            ps.time = time_
+            ps.pdf = 1.0
+            ps.delta = True
+            return ps, mi.Float(1.0)
+
+        def pdf_position(self, ps, active=True):
+            return mi.Float(1.0)
+
+        def sample_wavelengths(self, si, sample, active=True):
+            return mi.Color0f(), mi.Color3f(1.0)
+
+        def bbox(self):
+            return mi.ScalarBoundingBox3f(self._p_scalar)
+
+        def traverse(self, callback):
+            pass
+
+        def to_string(self):
+            return (f"PointPatternEmitterJit[p={self.source.p_WS}, "
+                    f"axis={self.source.axis_W}, P={self.source.radiant_power_w} W]")
+
+    return PointPatternEmitterJit
+
+
+def point_pattern_emitter(source: PointPatternSource, variant: str = MITSUBA_VARIANT):
     """A Mitsuba emitter object radiating `source` (goes into a scene dict as is)."""
-    mi = import_mitsuba()
-    return _emitter_class()(mi.Properties(), source)
+    mi = import_mitsuba(variant)
+    cls = _jit_emitter_class() if variant == JIT_VARIANT else _emitter_class()
+    return cls(mi.Properties(), source)
 
 
 def sources_from_scene(scene: scene_mod.Scene) -> list[PointPatternSource]:
@@ -356,7 +584,8 @@ def sources_from_scene(scene: scene_mod.Scene) -> list[PointPatternSource]:
         out.append(PointPatternSource(
             tuple(float(x) for x in config.position), tuple(float(x) for x in axis),
             float(config.radiant_power_w),
-            pattern_intensity_per_watt(config.pattern, point), glass))
+            pattern_intensity_per_watt(config.pattern, point), glass,
+            lambertian_order_of(config.pattern)))
     return out
 
 
@@ -370,7 +599,7 @@ def _transform(columns, origin):
 
     The columns must be right-handed: Mitsuba's rectangle and disk take their normal
     from the cross product of the first two, not from the third."""
-    mi = import_mitsuba()
+    mi = active_mitsuba()
     m = np.eye(4)
     m[:3, :3] = np.stack([np.asarray(c, float) for c in columns], axis=1)
     if np.linalg.det(m[:3, :3]) <= 0.0:
@@ -429,7 +658,7 @@ def mesh_shape(obstacle):
     """A Mitsuba mesh of a MeshObstacle (file already resolved by load_scene)."""
     import trimesh
 
-    mi = import_mitsuba()
+    mi = active_mitsuba()
     solid = trimesh.load(obstacle.file, force="mesh")
     T = np.eye(4)
     T[:3, :3] = _rotation_rpy_deg(obstacle.rpy_deg) * float(obstacle.scale)
@@ -463,9 +692,12 @@ def receiver_shape(p_W, n_W, *, radius_m: float = RECEIVER_RADIUS_M) -> dict:
                                 "pixel_format": "rgb", "rfilter": {"type": "box"}}}}
 
 
-def mitsuba_scene_dict(scene: scene_mod.Scene, receivers=()) -> dict:
-    """A Mitsuba scene dict of `scene`: room, boxes, meshes, emitters, and one
-    irradiance-meter disk per (p_W, n_W) in `receivers` (sensor i is receiver i)."""
+def mitsuba_scene_dict(scene: scene_mod.Scene, receivers=(), *,
+                       variant: str = MITSUBA_VARIANT) -> dict:
+    """A Mitsuba scene dict of `scene` in `variant` (set by this call): room, boxes,
+    meshes, emitters, and one irradiance-meter disk per (p_W, n_W) in `receivers`
+    (sensor i is receiver i)."""
+    import_mitsuba(variant)
     d = {"type": "scene"}
     if scene.room is not None:
         d.update(room_shapes(scene.room))
@@ -474,18 +706,21 @@ def mitsuba_scene_dict(scene: scene_mod.Scene, receivers=()) -> dict:
     for i, obstacle in enumerate(scene.meshes):
         d[f"mesh_{i}"] = mesh_shape(obstacle)
     for i, source in enumerate(sources_from_scene(scene)):
-        d[f"emitter_{i}"] = point_pattern_emitter(source)
+        d[f"emitter_{i}"] = point_pattern_emitter(source, variant)
     for i, (p, n) in enumerate(receivers):
         d[f"receiver_{i:04d}"] = receiver_shape(p, n)
     return d
 
 
-def load_mitsuba_scene(scene: scene_mod.Scene, receivers=()):
-    """mi.Scene of mitsuba_scene_dict; scene.sensors()[i] is receivers[i]."""
-    mi = import_mitsuba()
+def load_mitsuba_scene(scene: scene_mod.Scene, receivers=(), *,
+                       variant: str = MITSUBA_VARIANT):
+    """mi.Scene of mitsuba_scene_dict in `variant`; scene.sensors()[i] is
+    receivers[i]."""
+    d = mitsuba_scene_dict(scene, receivers, variant=variant)
+    mi = import_mitsuba(variant)
     # optimize=False: the parser would merge the receivers' identical sensor dicts into
     # one sensor, which cannot sit on several disks.
-    loaded = mi.load_dict(mitsuba_scene_dict(scene, receivers), optimize=False)
+    loaded = mi.load_dict(d, optimize=False)
     sensors = loaded.sensors()
     for i, (p, _) in enumerate(receivers):  # load_dict keeps the dict order; check it
         box = sensors[i].bbox()
