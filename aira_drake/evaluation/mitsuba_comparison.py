@@ -84,7 +84,63 @@ HALL_DOWNWARD = [
     Receiver("hall_3m_down", [3.0, 0.0, 1.1], [0.0, 0.0, -1.0]),
     Receiver("hall_10m_down", [10.0, 0.0, 1.1], [0.0, 0.0, -1.0]),
 ]
-RECEIVER_PRESETS = {"env4_far_room": ENV4_FAR_ROOM, "hall_downward": HALL_DOWNWARD}
+
+# The obstacle cases of the stored Mitsuba references (tests/data/mitsuba/*.json,
+# tests/core/test_light_vs_mitsuba.py): per scene a receiver in shadow (no direct line
+# to the source), one 0.1-0.15 m from a surface it faces, one facing a wall from 1 m,
+# one beside an edge where lit surfaces pass out of view, and an open control point;
+# every one at least 0.1 m from every surface.
+# The door (scenes/nlos_env4.yaml; the source in room A, the dividing wall's room-B
+# face at x = 5.05 m, the door y = 2.545 .. 3.455 m, z < 2.03 m).
+DOOR_OBSTACLES = [
+    Receiver("shadow_low_behind_wall", [6.0, 1.8, 0.3], [0.0, 0.0, 1.0]),
+    Receiver("near_dividing_wall", [5.17, 1.6, 1.2], [-1.0, 0.0, 0.0]),  # 0.12 m
+    Receiver("facing_east_wall_1m", [9.0, 3.0, 1.5], [1.0, 0.0, 0.0]),
+    # 0.15 m past the wall, 0.145 m beside the jamb: room A seen through the door
+    Receiver("beside_door_jamb", [5.2, 2.4, 1.0], [-1.0, 0.0, 0.0]),
+    Receiver("front_of_door", [6.0, 3.0, 1.0], [-1.0, 0.0, 0.0]),  # sees the source
+    Receiver("open_room_a_down", [1.5, 4.5, 1.1], [0.0, 0.0, -1.0]),
+]
+# The L corridor (scenes/nlos_env5.yaml; the source in leg 2 at (6.25, 4.5), the inner
+# block x < 5.5 m, y > 1.5 m, its corner edge at (5.5, 1.5)).
+CORRIDOR_OBSTACLES = [
+    Receiver("shadow_leg1_facing_corner", [4.5, 0.75, 1.1], [1.0, 0.0, 0.0]),
+    Receiver("near_south_wall_leg1", [4.0, 0.12, 1.1], [0.0, -1.0, 0.0]),  # 0.12 m
+    Receiver("facing_block_wall_1m", [3.5, 0.5, 1.2], [0.0, 1.0, 0.0]),
+    # 0.15 m off both faces of the corner, just in its shadow, looking up leg 2
+    Receiver("beside_corner_edge", [5.35, 1.35, 1.1], [1.0, 1.0, 0.0]),
+    Receiver("far_leg1_facing_corner", [1.0, 0.75, 1.1], [1.0, 0.0, 0.0]),
+    Receiver("open_leg2_down", [6.25, 2.5, 1.5], [0.0, 0.0, -1.0]),
+]
+# The box on the floor (tests/data/scenes/box_on_floor.yaml; the source at (2.0, 2.5),
+# the box x = 3.5 .. 4.5 m, y = 2.0 .. 3.0 m, top 1.0 m).
+BOX_ON_FLOOR_OBSTACLES = [
+    Receiver("shadow_behind_box", [4.8, 2.5, 0.3], [0.0, 0.0, 1.0]),
+    Receiver("near_box_back_face", [4.62, 2.5, 0.5], [-1.0, 0.0, 0.0]),  # 0.12 m
+    Receiver("near_north_wall", [3.0, 4.88, 1.2], [0.0, 1.0, 0.0]),  # 0.12 m
+    Receiver("facing_east_wall_1m", [5.0, 1.0, 1.5], [1.0, 0.0, 0.0]),
+    # 0.12 m behind and above the box's back top edge, in its shadow, facing it
+    Receiver("beside_box_top_edge", [4.62, 2.5, 1.12], [-1.0, 0.0, 0.0]),
+    Receiver("open_down", [1.0, 1.5, 1.2], [0.0, 0.0, -1.0]),
+]
+# The mesh obstacle (tests/data/scenes/mesh_obstacle.yaml; the source at (2.0, 2.5),
+# the ball of radius 0.6 m centred at (3.5, 2.5, 1.0)).
+MESH_OBSTACLES = [
+    # 0.9 m from the ball's centre on the line from the source through it
+    Receiver("shadow_behind_ball", [4.26, 2.5, 1.48], [0.0, 0.0, 1.0]),
+    Receiver("under_ball_facing_it", [3.5, 2.5, 0.28], [0.0, 0.0, 1.0]),  # 0.12 m
+    # 0.15 m above the ball's top, in its shadow: the lit floor around its silhouette
+    Receiver("above_ball_down", [3.5, 2.5, 1.75], [0.0, 0.0, -1.0]),
+    # 0.15 m beside it, facing its lit-and-unlit side
+    Receiver("beside_ball_side", [3.5, 3.25, 1.0], [0.0, -1.0, 0.0]),
+    Receiver("facing_north_wall_1m", [3.5, 4.0, 1.0], [0.0, 1.0, 0.0]),
+    Receiver("open_down", [1.0, 1.0, 1.2], [0.0, 0.0, -1.0]),
+]
+RECEIVER_PRESETS = {"env4_far_room": ENV4_FAR_ROOM, "hall_downward": HALL_DOWNWARD,
+                    "door_obstacles": DOOR_OBSTACLES,
+                    "corridor_obstacles": CORRIDOR_OBSTACLES,
+                    "box_on_floor_obstacles": BOX_ON_FLOOR_OBSTACLES,
+                    "mesh_obstacles": MESH_OBSTACLES}
 
 
 def load_receivers(spec: str) -> list[Receiver]:
@@ -125,9 +181,9 @@ def with_lambertian_emitters(scene: Scene, order: float, power_w: float) -> Scen
 # ----------------------------------------------------------------------------------
 
 
-def path_integrator(max_depth: int):
+def path_integrator(max_depth: int, variant: str = mitsuba_scene.MITSUBA_VARIANT):
     """Mitsuba's path tracer to max_depth, emitters hidden, Russian roulette off."""
-    mi = mitsuba_scene.import_mitsuba()
+    mi = mitsuba_scene.import_mitsuba(variant)
     return mi.load_dict({"type": "path", "max_depth": int(max_depth),
                          "rr_depth": int(max_depth) + 1, "hide_emitters": True})
 
@@ -139,6 +195,7 @@ class BounceIrradiance:
     per_seed_w_m2: np.ndarray  # (seeds, K) W/m^2, one estimate per seed and order
     samples: int  # samples per seed and render (after the sampler's rounding)
     wall_s: float  # s, all renders of this receiver
+    variant: str = mitsuba_scene.MITSUBA_VARIANT  # the Mitsuba variant that rendered
 
     @property
     def seeds(self) -> int:
@@ -168,12 +225,14 @@ def reflected_irradiance_by_bounce(mi_scene, sensor_index: int, bounces: int, *,
 
     Per seed, renders max_depth 2 .. bounces + 1 with that seed (max_depth 1 would hold
     only the emitters the receiver sees, which are hidden: 0); bounce k is the
-    difference of max_depth k + 1 and k.
+    difference of max_depth k + 1 and k. Renders in the variant `mi_scene` was built
+    in.
     """
     if seeds < 2:
         raise ValueError("need at least 2 seeds for a standard error")
-    mi = mitsuba_scene.import_mitsuba()
-    integrators = [path_integrator(d) for d in range(2, bounces + 2)]
+    variant = mitsuba_scene.variant_of(mi_scene)
+    mi = mitsuba_scene.import_mitsuba(variant)
+    integrators = [path_integrator(d, variant) for d in range(2, bounces + 2)]
     sensor = mi_scene.sensors()[sensor_index]
     per_seed = np.zeros((seeds, bounces))
     t0 = time.perf_counter()
@@ -184,26 +243,38 @@ def reflected_irradiance_by_bounce(mi_scene, sensor_index: int, bounces: int, *,
             for integrator in integrators]
         per_seed[s] = np.diff(cumulative)
     used = int(sensor.sampler().sample_count())  # after the sampler's rounding
-    return BounceIrradiance(per_seed, used, time.perf_counter() - t0)
+    return BounceIrradiance(per_seed, used, time.perf_counter() - t0, variant)
 
 
 def mitsuba_direct_irradiance(mi_scene, p_W, n_W) -> float:
     """W/m^2 of direct light on a cosine receiver at p_W facing n_W, from each emitter's
-    sample_direction and Mitsuba's shadow-ray test (exact for point sources)."""
-    mi = mitsuba_scene.import_mitsuba()
+    sample_direction and Mitsuba's shadow-ray test (exact for point sources), in the
+    variant `mi_scene` was built in (a JIT variant's arrays hold one lane here)."""
+    mi = mitsuba_scene.mitsuba_for(mi_scene)
     n = np.asarray(n_W, float) / np.linalg.norm(n_W)
-    it = mi.Interaction3f()
-    it.p = mi.Point3f(*np.asarray(p_W, float))
-    it.n = mi.Normal3f(*n)  # spawn_ray_to starts the shadow ray off the meter disk
+    it = dr_zeros_interaction(mi)
+    it.p = mi.Point3f(*(float(x) for x in p_W))
+    it.n = mi.Normal3f(*(float(x) for x in n))  # spawn_ray_to starts the shadow ray
+    # off the meter disk
     it.time = 0.0
     total = 0.0
     for emitter in mi_scene.emitters():
         ds, value = emitter.sample_direction(it, mi.Point2f(0.5, 0.5))
-        cos_psi = float(np.asarray(ds.d, float) @ n)
-        if cos_psi > 0.0 and float(value[0]) > 0.0 and not mi_scene.ray_test(
-                it.spawn_ray_to(ds.p)):
-            total += float(value[0]) * cos_psi
+        cos_psi = float(np.asarray(ds.d, float).ravel() @ n)
+        value_w_m2 = float(np.asarray(value, float).ravel()[0])
+        blocked = bool(np.asarray(mi_scene.ray_test(it.spawn_ray_to(ds.p))).ravel()[0])
+        if cos_psi > 0.0 and value_w_m2 > 0.0 and not blocked:
+            total += value_w_m2 * cos_psi
     return total
+
+
+def dr_zeros_interaction(mi):
+    """An Interaction3f of one lane, zeroed (a JIT variant's default one is empty)."""
+    if mi.variant() == mitsuba_scene.MITSUBA_VARIANT:
+        return mi.Interaction3f()
+    import drjit as dr
+
+    return dr.zeros(mi.Interaction3f, 1)
 
 
 # ----------------------------------------------------------------------------------
@@ -239,15 +310,17 @@ class Comparison:
     rows: list[ReceiverComparison]
     precompute_s: float  # s, ReflectionModel.build (0 when read from the cache)
     mitsuba_wall_s: float  # s, all Mitsuba renders
+    variant: str = mitsuba_scene.MITSUBA_VARIANT  # the Mitsuba variant that rendered
 
 
 def compare_with_mitsuba(scene_path, receivers: list[Receiver], *, bounces: int = 3,
                          samples: int, seeds: int, lambertian_order: float | None = None,
-                         power_w: float = 1.0, cache_dir=None, progress=None
-                         ) -> Comparison:
+                         power_w: float = 1.0, cache_dir=None, progress=None,
+                         variant: str = mitsuba_scene.MITSUBA_VARIANT) -> Comparison:
     """Mitsuba, our reference gather and our fast path at every receiver.
 
     Args:
+        variant: the Mitsuba variant (mitsuba_scene.SUPPORTED_VARIANTS).
         lambertian_order: replace every emitter's pattern by a Lambertian of this order
             and `power_w` W (None: the scene's own emitters).
         cache_dir: the ReflectionModel cache (default its default_cache_dir()).
@@ -273,7 +346,7 @@ def compare_with_mitsuba(scene_path, receivers: list[Receiver], *, bounces: int 
     n = np.array([r.normal for r in receivers], float)
     reference = model.reflected_irradiance_reference(p, n)[:bounces]
     fast = model.reflected_irradiance(p, n)[:bounces]
-    mi_scene = mitsuba_scene.load_mitsuba_scene(scene, list(zip(p, n)))
+    mi_scene = mitsuba_scene.load_mitsuba_scene(scene, list(zip(p, n)), variant=variant)
     rows = []
     for i, r in enumerate(receivers):
         direct_ours = point_irradiance(scene, p[i], n[i], bounces=0)["direct_w_m2"]
@@ -286,7 +359,7 @@ def compare_with_mitsuba(scene_path, receivers: list[Receiver], *, bounces: int 
         if progress is not None:
             progress(row)
     return Comparison(str(scene_path), emitters_note, bounces, rows, precompute_s,
-                      sum(row.mitsuba.wall_s for row in rows))
+                      sum(row.mitsuba.wall_s for row in rows), variant)
 
 
 def _percent(x: float) -> str:
@@ -316,15 +389,16 @@ def format_table(comparison: Comparison) -> str:
     """The whole comparison as text."""
     first = comparison.rows[0].mitsuba if comparison.rows else None
     head = (f"{comparison.scene_path} (emitters {comparison.emitters}); Mitsuba "
-            f"{first.samples if first else 0} samples x {first.seeds if first else 0} seeds "
-            f"per render, {comparison.mitsuba_wall_s:.0f} s; errors are (ours - Mitsuba) "
-            "/ Mitsuba")
+            f"{comparison.variant}, {first.samples if first else 0} samples x "
+            f"{first.seeds if first else 0} seeds per render, "
+            f"{comparison.mitsuba_wall_s:.0f} s; errors are (ours - Mitsuba) / Mitsuba")
     return "\n\n".join([head] + [format_receiver(row) for row in comparison.rows])
 
 
 def comparison_json(comparison: Comparison) -> dict:
     """A JSON-ready dict of the comparison."""
-    mi = mitsuba_scene.import_mitsuba()
+    import mitsuba
+
     rows = []
     for row in comparison.rows:
         m, se = row.mitsuba.mean_w_m2, row.mitsuba.standard_error_w_m2
@@ -347,7 +421,7 @@ def comparison_json(comparison: Comparison) -> dict:
     first = comparison.rows[0].mitsuba if comparison.rows else None
     return {"scene": comparison.scene_path, "emitters": comparison.emitters,
             "bounces": comparison.bounces,
-            "mitsuba": {"version": mi.__version__, "variant": mitsuba_scene.MITSUBA_VARIANT,
+            "mitsuba": {"version": mitsuba.__version__, "variant": comparison.variant,
                         "integrator": "path, hide_emitters, no Russian roulette",
                         "sampler": mitsuba_scene.RECEIVER_SAMPLER,
                         "samples_per_render": first.samples if first else 0,
@@ -361,15 +435,15 @@ def comparison_json(comparison: Comparison) -> dict:
 
 def run(scene_path, *, receivers: str, bounces: int, samples: int, seeds: int,
         json_out=None, lambertian_order: float | None = None, power_w: float = 1.0,
-        echo=print) -> Comparison:
+        variant: str = mitsuba_scene.MITSUBA_VARIANT, echo=print) -> Comparison:
     """What scripts/compare_mitsuba.py does: compare, print the table (receiver by
     receiver as they finish), write the JSON."""
     chosen = load_receivers(receivers)
-    echo(f"{scene_path}: {len(chosen)} receivers, {bounces} bounces, Mitsuba {samples} "
-         f"samples x {seeds} seeds per render")
+    echo(f"{scene_path}: {len(chosen)} receivers, {bounces} bounces, Mitsuba {variant} "
+         f"{samples} samples x {seeds} seeds per render")
     comparison = compare_with_mitsuba(
         scene_path, chosen, bounces=bounces, samples=samples, seeds=seeds,
-        lambertian_order=lambertian_order, power_w=power_w,
+        lambertian_order=lambertian_order, power_w=power_w, variant=variant,
         progress=lambda row: echo(format_receiver(row) + "\n"))
     echo(f"Mitsuba: {comparison.mitsuba_wall_s:.1f} s in all; our precomputation "
          f"{comparison.precompute_s:.1f} s (0: cached)")
