@@ -89,12 +89,16 @@ HALL_DOWNWARD = [
 # tests/core/test_light_vs_mitsuba.py): per scene a receiver in shadow (no direct line
 # to the source), one 0.1-0.15 m from a surface it faces, one facing a wall from 1 m,
 # one beside an edge where lit surfaces pass out of view, and an open control point;
-# every one at least 0.1 m from every surface.
+# every one at least 0.1 m from every surface, and each sees some directly lit surface
+# (a first bounce that is not a vanishing part of the total: a receiver facing an
+# unlit wall from 0.12 m, e.g. room B's face of the door wall, gets 2 % of its
+# reflected light in the first bounce and needs 400 seeds for a 0.3 % error).
 # The door (scenes/nlos_env4.yaml; the source in room A, the dividing wall's room-B
 # face at x = 5.05 m, the door y = 2.545 .. 3.455 m, z < 2.03 m).
 DOOR_OBSTACLES = [
     Receiver("shadow_low_behind_wall", [6.0, 1.8, 0.3], [0.0, 0.0, 1.0]),
-    Receiver("near_dividing_wall", [5.17, 1.6, 1.2], [-1.0, 0.0, 0.0]),  # 0.12 m
+    # 0.12 m from the east wall, facing the patch the door lets the source light
+    Receiver("near_east_wall", [9.88, 3.0, 1.2], [1.0, 0.0, 0.0]),
     Receiver("facing_east_wall_1m", [9.0, 3.0, 1.5], [1.0, 0.0, 0.0]),
     # 0.15 m past the wall, 0.145 m beside the jamb: room A seen through the door
     Receiver("beside_door_jamb", [5.2, 2.4, 1.0], [-1.0, 0.0, 0.0]),
@@ -105,7 +109,8 @@ DOOR_OBSTACLES = [
 # block x < 5.5 m, y > 1.5 m, its corner edge at (5.5, 1.5)).
 CORRIDOR_OBSTACLES = [
     Receiver("shadow_leg1_facing_corner", [4.5, 0.75, 1.1], [1.0, 0.0, 0.0]),
-    Receiver("near_south_wall_leg1", [4.0, 0.12, 1.1], [0.0, -1.0, 0.0]),  # 0.12 m
+    # 0.12 m from the south wall, 0.5 m short of the corner, in shadow
+    Receiver("near_south_wall_by_corner", [5.0, 0.12, 1.1], [0.0, -1.0, 0.0]),
     Receiver("facing_block_wall_1m", [3.5, 0.5, 1.2], [0.0, 1.0, 0.0]),
     # 0.15 m off both faces of the corner, just in its shadow, looking up leg 2
     Receiver("beside_corner_edge", [5.35, 1.35, 1.1], [1.0, 1.0, 0.0]),
