@@ -117,7 +117,7 @@ CORRIDOR_OBSTACLES = [
     Receiver("far_leg1_facing_corner", [1.0, 0.75, 1.1], [1.0, 0.0, 0.0]),
     Receiver("open_leg2_down", [6.25, 2.5, 1.5], [0.0, 0.0, -1.0]),
 ]
-# The box on the floor (tests/data/scenes/box_on_floor.yaml; the source at (2.0, 2.5),
+# The box on the floor (tests/scenes/box_on_floor.yaml; the source at (2.0, 2.5),
 # the box x = 3.5 .. 4.5 m, y = 2.0 .. 3.0 m, top 1.0 m).
 BOX_ON_FLOOR_OBSTACLES = [
     Receiver("shadow_behind_box", [4.8, 2.5, 0.3], [0.0, 0.0, 1.0]),
@@ -128,7 +128,7 @@ BOX_ON_FLOOR_OBSTACLES = [
     Receiver("beside_box_top_edge", [4.62, 2.5, 1.12], [-1.0, 0.0, 0.0]),
     Receiver("open_down", [1.0, 1.5, 1.2], [0.0, 0.0, -1.0]),
 ]
-# The mesh obstacle (tests/data/scenes/mesh_obstacle.yaml; the source at (2.0, 2.5),
+# The mesh obstacle (tests/scenes/mesh_obstacle.yaml; the source at (2.0, 2.5),
 # the ball of radius 0.6 m centred at (3.5, 2.5, 1.0)).
 MESH_OBSTACLES = [
     # 0.9 m from the ball's centre on the line from the source through it
