@@ -127,7 +127,10 @@ def render_reference(scene_path, receivers: str, out_file, *, case: str | None =
     scene and return its JSON dict (see the module docstring); :func:`save_reference`
     writes it."""
     scene_file = repository_relative(scene_path)
-    out_rel = repository_relative(out_file)
+    try:
+        out_rel = repository_relative(out_file)
+    except ValueError:  # a scratch file: the command names it as given
+        out_rel = str(out_file)
     receivers_spec = receivers if receivers in mc.RECEIVER_PRESETS else (
         repository_relative(receivers))
     chosen = mc.load_receivers(receivers)

@@ -234,3 +234,131 @@ def test_receivers_from_presets_and_files(tmp_path):
         mc.load_receivers(str(bad))
     with pytest.raises(ValueError, match="neither a preset"):
         mc.load_receivers(str(tmp_path / "missing.yaml"))
+
+
+# ----------------------------------------------------------------------------------
+# The llvm_ad_rgb variant (scripts/compare_mitsuba.py --variant): skipped where it
+# cannot run (it needs a libLLVM that compiles Dr.Jit's kernels, e.g. Debian 12's
+# libllvm19; CI needs none of this).
+# ----------------------------------------------------------------------------------
+
+
+def _needs_llvm():
+    if not ms.llvm_variant_works():
+        pytest.skip("llvm_ad_rgb does not run here (Dr.Jit needs libLLVM >= 16 that "
+                    "compiles its kernels; Debian 12: apt-get install libllvm19)")
+
+
+@pytest.mark.parametrize("pattern", [sc.Lambertian(order=1.0),
+                                     sc.Lambertian(half_power_angle_deg=40.0),
+                                     sc.Tabulated(angles_deg=[0, 30, 100, 150],
+                                                  relative_intensity=[1, 3, 0.5, 0]),
+                                     sc.PaperSource(name="ir_bulb")])
+def test_llvm_plugin_radiates_what_the_scalar_plugin_does(pattern):
+    # The vectorised plugin's intensity, pad glass included, along random directions
+    # equals the scalar plugin's (float32: 1e-4 of the peak, the table lookup's acos
+    # near the axis included); its light-tracing rays carry the radiant power.
+    _needs_llvm()
+    mi = ms.import_mitsuba(ms.JIT_VARIANT)
+    config = sc.Emitter(position=[0.0, 0.0, 1.0], direction=[0.2, 0.1, 1.0],
+                        radiant_power_w=1.5, pattern=pattern)
+    glass = sc.Station(position=[0.0, 0.0, 1.05], pad_size=[0.2, 0.25],
+                       glass_transmittance=0.9)
+    with_glass = ms.sources_from_scene(sc.Scene(station=glass, emitters=[config]))[0]
+    rng = np.random.default_rng(11)
+    u = rng.normal(size=(20000, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    emitter = ms.point_pattern_emitter(with_glass, ms.JIT_VARIANT)
+    got = np.asarray(emitter._intensity_w_sr(mi.Vector3f(u[:, 0], u[:, 1], u[:, 2])))
+    expected = np.array([with_glass.intensity_w_sr(tuple(x)) for x in u])
+    through_glass = [with_glass.glass.factor(with_glass.p_WS, tuple(x)) < 1.0 for x in u]
+    assert sum(through_glass) > 1000  # the glass factor is exercised
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-4 * expected.max())
+    free = ms.sources_from_scene(sc.Scene(emitters=[config]))[0]
+    emitter = ms.point_pattern_emitter(free, ms.JIT_VARIANT)
+    xi = rng.random((20000, 2))
+    ray, weight = emitter.sample_ray(mi.Float(0.0), mi.Float(0.5),
+                                     mi.Point2f(xi[:, 0], xi[:, 1]), mi.Point2f(0.5, 0.5))
+    w = np.asarray(weight)[0]  # (3, N) lanes: the gray channels are equal
+    np.testing.assert_allclose(np.linalg.norm(np.asarray(ray.d), axis=0), 1.0, atol=1e-5)
+    # 4 standard errors of the mean weight
+    assert abs(w.mean() - 1.5) < 4 * w.std() / math.sqrt(len(w))
+
+
+def test_llvm_variant_agrees_with_scalar():
+    # A room with a box and the pad glass, rendered in both variants with different
+    # seeds: per bounce within 5 combined standard errors, the direct light equal to
+    # float32 (1e-5).
+    _needs_llvm()
+    scene = sc.Scene(
+        room=sc.Room(min=[0.0, 0.0, 0.0], max=[4.0, 3.0, 2.5]),
+        boxes=[sc.Box(center=[2.5, 1.5, 0.5], size=[0.6, 0.6, 1.0], reflectance=0.4)],
+        station=sc.Station(position=[1.0, 1.5, 0.10], glass_transmittance=0.9),
+        emitters=[sc.Emitter(position=[1.0, 1.5, 0.05], direction=[0, 0, 1],
+                             radiant_power_w=1.0, pattern=sc.Lambertian(order=1.0))])
+    receivers = [([1.5, 1.0, 1.2], [0.0, 0.0, -1.0]), ([3.3, 1.5, 0.4], [-1.0, 0.0, 0.0])]
+    results, direct = {}, {}
+    for variant, first_seed in ((ms.MITSUBA_VARIANT, 0), (ms.JIT_VARIANT, 100)):
+        mi_scene = ms.load_mitsuba_scene(scene, receivers, variant=variant)
+        results[variant] = [mc.reflected_irradiance_by_bounce(
+            mi_scene, i, 3, samples=4096, seeds=4, first_seed=first_seed)
+            for i in range(len(receivers))]
+        direct[variant] = [mc.mitsuba_direct_irradiance(mi_scene, p, n)
+                           for p, n in receivers]
+    for a, b in zip(results[ms.MITSUBA_VARIANT], results[ms.JIT_VARIANT]):
+        assert b.variant == ms.JIT_VARIANT and a.variant == ms.MITSUBA_VARIANT
+        combined = np.hypot(a.standard_error_w_m2, b.standard_error_w_m2)
+        assert np.all(a.mean_w_m2 > 0.0)
+        assert np.all(np.abs(a.mean_w_m2 - b.mean_w_m2) <= 5.0 * combined), (
+            a.mean_w_m2, b.mean_w_m2, combined)
+    np.testing.assert_allclose(direct[ms.JIT_VARIANT], direct[ms.MITSUBA_VARIANT],
+                               rtol=1e-5, atol=1e-12)
+    assert direct[ms.MITSUBA_VARIANT][0] > 0.0 and direct[ms.MITSUBA_VARIANT][1] == 0.0
+
+
+def test_reference_rendering_adds_seeds_to_reach_the_target():
+    # mitsuba_references.render_to_precision: seeds are added until the relative
+    # standard error is at most the target, and it gives up past max_seeds.
+    from aira_drake.evaluation import mitsuba_references as refs
+
+    scene = sc.Scene(
+        room=sc.Room(min=[0.0, 0.0, 0.0], max=[4.0, 3.0, 2.5]),
+        emitters=[sc.Emitter(position=[1.0, 1.5, 0.05], direction=[0, 0, 1],
+                             radiant_power_w=1.0, pattern=sc.Lambertian(order=1.0))])
+    mi_scene = ms.load_mitsuba_scene(scene, [([2.5, 1.0, 1.2], [1.0, 0.0, 0.0])])
+    first = refs.render_to_precision(mi_scene, 0, 2, samples=256, seeds=2, max_seeds=2,
+                                     target_relative_se=1.0)
+    worst = refs._worst_relative_se(first)
+    assert first.seeds == 2 and 0.0 < worst < 1.0
+    more = refs.render_to_precision(mi_scene, 0, 2, samples=256, seeds=2, max_seeds=200,
+                                    target_relative_se=worst / 2.0)
+    assert more.seeds > 2 and refs._worst_relative_se(more) <= worst / 2.0
+    # the first two seeds are the same renders
+    np.testing.assert_array_equal(more.per_seed_w_m2[:2], first.per_seed_w_m2)
+    with pytest.raises(RuntimeError, match="max-seeds"):
+        refs.render_to_precision(mi_scene, 0, 2, samples=256, seeds=2, max_seeds=4,
+                                 target_relative_se=1e-9)
+
+
+def test_stored_reference_round_trip(tmp_path):
+    # scripts/compare_mitsuba.py --save-reference's library path writes what
+    # load_reference reads, with a command that names the scene repository-relative.
+    from aira_drake.evaluation import mitsuba_references as refs
+    from aira_drake.paths import REPO_ROOT
+
+    out = tmp_path / "tiny.json"
+    stored = refs.render_reference(
+        REPO_ROOT / "tests/scenes/box_on_floor.yaml", "box_on_floor_obstacles", out,
+        bounces=2, samples=256, seeds=2, max_seeds=2, target_relative_se=1.0,
+        lambertian_order=1.0, power_w=1.0, echo=lambda line: None)
+    refs.save_reference(stored, out)
+    back = refs.load_reference(out)
+    assert back.case == "tiny" and back.scene_file == "tests/scenes/box_on_floor.yaml"
+    assert back.variant == ms.MITSUBA_VARIANT and back.samples_per_render == 256
+    assert [r.name for r in back.receivers] == [
+        r.name for r in mc.load_receivers("box_on_floor_obstacles")]
+    r = back.receivers[0]
+    assert r.mean_w_m2.shape == r.standard_error_w_m2.shape == (2,) and r.seeds == 2
+    assert r.total_w_m2 == pytest.approx(r.mean_w_m2.sum(), rel=1e-12)
+    assert "scripts/compare_mitsuba.py tests/scenes/box_on_floor.yaml" in back.command
+    assert "--lambertian-order 1 --power-w 1" in back.command
