@@ -245,8 +245,8 @@ def test_receivers_from_presets_and_files(tmp_path):
 
 def _needs_llvm():
     if not ms.llvm_variant_works():
-        pytest.skip("llvm_ad_rgb does not run here (Dr.Jit needs libLLVM >= 16 that "
-                    "compiles its kernels; Debian 12: apt-get install libllvm19)")
+        pytest.skip("llvm_ad_rgb does not run here (Dr.Jit needs a libLLVM that "
+                    "compiles its kernels: 19 does, Debian 12's 14 and 15 do not)")
 
 
 @pytest.mark.parametrize("pattern", [sc.Lambertian(order=1.0),
