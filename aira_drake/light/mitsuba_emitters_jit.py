@@ -53,7 +53,7 @@ def jit_emitter_class():
             self._order = source.lambertian_order
             if self._order is None:
                 self._table = mi.Float(_pattern_table(source))
-            cdf, probability = _cos_theta_sampling_table(source)
+            _, probability = _cos_theta_sampling_table(source)
             self._bins = mi.DiscreteDistribution(mi.Float(probability))
 
         def _intensity_w_sr(self, u_W):
