@@ -245,3 +245,41 @@ def load_reference(path) -> StoredReference:
         d["emitters"]["lambertian_order"], d["emitters"]["power_w"], int(d["bounces"]),
         int(d["mitsuba"]["samples_per_render"]), d["mitsuba"]["variant"],
         d["mitsuba"]["version"], d["command"], receivers)
+
+
+def ours_at_reference(ref: StoredReference, cache_dir=None) -> dict:
+    """{"reference": (K, N), "fast": (K, N)} W/m^2: our ReflectionModel (default
+    settings) at the stored receivers, with the reference's emitters."""
+    from aira_drake.light.emitters import emitters_from_scene
+    from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
+    from aira_drake.light.reflections.settings import ReflectionSettings
+    from aira_drake.scene.geometry import SceneGeometry
+    from aira_drake.scene.loading import load_scene, scene_content_hash
+
+    scene = load_scene(ref.scene_path)
+    if ref.lambertian_order is not None:
+        scene = mc.with_lambertian_emitters(scene, ref.lambertian_order, ref.power_w)
+    model = ReflectionModel.build(
+        SceneGeometry.from_scene(scene), emitters_from_scene(scene),
+        ReflectionSettings(bounces=ref.bounces), cache_dir=cache_dir or default_cache_dir(),
+        scene_hash=scene_content_hash(ref.scene_path))
+    p = np.array([r.position_m for r in ref.receivers], float)
+    n = np.array([r.normal for r in ref.receivers], float)
+    return {"reference": model.reflected_irradiance_reference(p, n),
+            "fast": model.reflected_irradiance(p, n)}
+
+
+def error_table(references, cache_dir=None) -> str:
+    """Markdown: per case and receiver, our first bounce and bounce 1..K sum against
+    Mitsuba's, for the reference gather and the fast path (relative errors)."""
+    lines = ["| case / receiver | first bounce ref / fast | bounces 1-3 ref / fast |",
+             "|---|---|---|"]
+    for ref in references:
+        ours = ours_at_reference(ref, cache_dir)
+        for i, r in enumerate(ref.receivers):
+            first = [ours[k][0, i] / r.mean_w_m2[0] - 1.0 for k in ("reference", "fast")]
+            total = [ours[k][:, i].sum() / r.total_w_m2 - 1.0 for k in ("reference", "fast")]
+            lines.append(f"| {ref.case} {r.name} | {100 * first[0]:+.1f} % / "
+                         f"{100 * first[1]:+.1f} % | {100 * total[0]:+.1f} % / "
+                         f"{100 * total[1]:+.1f} % |")
+    return "\n".join(lines)

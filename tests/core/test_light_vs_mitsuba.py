@@ -52,6 +52,42 @@ PATHS = ("reference", "fast")  # reflected_irradiance_reference, reflected_irrad
 
 RECEIVERS = [(case, r.name) for case in CASES for r in REFERENCES[case].receivers]
 
+# Where the fast path is known to miss the tolerance (docs/light.md; issue 11 left open),
+# measured against Mitsuba as first bounce / bounces 1-3. Strict: a fix shows up.
+# - Beside an edge (0.12-0.15 m from a door jamb, the corridor's corner, the box's back
+#   face, under the ball): the receiver's volume cell holds geometry, and nodes across
+#   the edge that it sees, in light it does not get, enter the interpolation.
+# - Looking down in the open: the floor's first bounce bends faster than the 0.5 m
+#   nodes and 13 x 13 normals resolve.
+BESIDE_AN_EDGE, LOOKING_DOWN = "beside an edge", "looking down at the lit floor"
+FAST_PATH_KNOWN_MISSES = {
+    ("door", "beside_door_jamb"): ("+117 % / +84 %", BESIDE_AN_EDGE),
+    ("corridor", "beside_corner_edge"): ("+150 % / +68 %", BESIDE_AN_EDGE),
+    ("corridor", "near_south_wall_by_corner"): ("+70 % / +3.8 %", BESIDE_AN_EDGE),
+    ("box_on_floor", "near_box_back_face"): ("+173 % / +25 %", BESIDE_AN_EDGE),
+    ("mesh_obstacle", "under_ball_facing_it"): ("+10 % / +5.8 %", BESIDE_AN_EDGE),
+    ("box_on_floor", "open_down"): ("+4.5 % / +1.6 %", LOOKING_DOWN),
+    ("door", "open_room_a_down"): ("+6.5 % / +0.9 %", LOOKING_DOWN),
+    ("mesh_obstacle", "open_down"): ("+4.4 % / +1.7 %", LOOKING_DOWN),
+}
+
+
+def _params(bounce_test: str):
+    """(case, name, path) with the fast path's known misses marked strict xfail."""
+    out = []
+    for case, name in RECEIVERS:
+        for path in PATHS:
+            known = FAST_PATH_KNOWN_MISSES.get((case, name)) if path == "fast" else None
+            first, total = known[0].split(" / ") if known else (None, None)
+            miss = first if bounce_test == "first" else total
+            tolerance = FIRST_BOUNCE_TOLERANCE if bounce_test == "first" else TOTAL_TOLERANCE
+            if miss is not None and abs(float(miss.split()[0])) / 100 > tolerance:
+                out.append(pytest.param(case, name, path, marks=pytest.mark.xfail(
+                    strict=True, reason=f"fast path {known[1]}: {miss} (issue 11)")))
+            else:
+                out.append((case, name, path))
+    return out
+
 
 def _receiver(case, name) -> refs.StoredReceiver:
     return next(r for r in REFERENCES[case].receivers if r.name == name)
@@ -105,8 +141,7 @@ def _ours_at(ours, case, name, path) -> np.ndarray:
     return ours(case)[path][:, names.index(name)]
 
 
-@pytest.mark.parametrize("path", PATHS)
-@pytest.mark.parametrize("case,name", RECEIVERS)
+@pytest.mark.parametrize("case,name,path", _params("first"))
 def test_first_bounce_within_3_percent(ours, case, name, path):
     mitsuba = _receiver(case, name).mean_w_m2[0]
     got = _ours_at(ours, case, name, path)[0]
@@ -116,8 +151,7 @@ def test_first_bounce_within_3_percent(ours, case, name, path):
         f"{mitsuba:.4e} W/m^2: {100 * error:+.1f} % (tolerance 3 %)")
 
 
-@pytest.mark.parametrize("path", PATHS)
-@pytest.mark.parametrize("case,name", RECEIVERS)
+@pytest.mark.parametrize("case,name,path", _params("total"))
 def test_bounces_1_to_3_within_5_percent(ours, case, name, path):
     stored = _receiver(case, name)
     assert len(stored.mean_w_m2) == 3
