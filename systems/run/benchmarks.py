@@ -7,9 +7,11 @@
    bounces.
 3. The camera baseline (rig apriltag: Drake-rendered 320 x 240 camera at 15 Hz, AprilTag
    detection) landing from inside the camera's view, target >= 2x real time.
-4. The reflections' per-scene precomputation for nlos_env4 into an empty cache, and the
-   error of the fast (cached irradiance volume) gather against the brute-force gather
-   over every patch at random receivers.
+4. The reflections of nlos_env4 and los_hall: the per-scene precomputation into an
+   empty cache (wall and CPU seconds), the fast path a flight calls for 3 photodiodes,
+   the reference ray gather per receiver, and the fast path's error against it at
+   random free-space receivers >= 0.1 m from any surface (issue 11's targets: 30 s /
+   60 s, 50 us, 3 % rms and 8 % max).
 5. Batch throughput (systems.run.batch): episodes per minute of a fixed 18-episode LOS
    sweep on 1 and on 2 worker processes, on all the cores the process may use,
    worker start-up included.
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aira_drake.evaluation.fast_path_error import fast_path_error, free_space_receivers
 from aira_drake.evaluation.sweep_spec import SweepSpec
 from aira_drake.light import emitters
 from aira_drake.light.reflections.model import ReflectionModel
@@ -33,7 +36,6 @@ from aira_drake.paths import DEMO_SCENARIO_FILE, REPO_ROOT
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.loading import load_scene
-from aira_drake.scene.placement import point_inside_box
 from systems.run.batch import run_sweep
 from systems.run.episode_runner import run_episode
 
@@ -66,35 +68,37 @@ def bench_apriltag_landing(repeats: int) -> dict:
     return _episode_stats("camera baseline (apriltag, los_hall, 0.4 m, 1.1 m)", runs)
 
 
-def bench_reflections(num_receivers: int = 30) -> dict:
-    scene = load_scene(DOOR_SCENE)
+def bench_reflections(scene_path=DOOR_SCENE, num_receivers: int = 30) -> dict:
+    """The reflections' precomputation into an empty cache (wall and CPU time), the
+    fast path a flight calls (reflected_total, 3 photodiodes), the reference gather,
+    and the fast path's error at random free-space receivers >= 0.1 m from surfaces."""
+    scene = load_scene(scene_path)
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters.emitters_from_scene(scene)
     with tempfile.TemporaryDirectory() as cache:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         model = ReflectionModel.build(geometry, sources, ReflectionSettings(bounces=3),
                                       cache_dir=cache)
-        build_s = time.perf_counter() - start
-    rng = np.random.default_rng(0)
-    lo, hi = np.array(scene.room.min) + 0.3, np.array(scene.room.max) - 0.3
-    points = rng.uniform(lo, hi, (num_receivers * 3, 3))
-    points = points[[not any(point_inside_box(b, p) for b in scene.boxes) for p in points]]
-    points = points[:num_receivers]
-    normals = rng.normal(size=points.shape)
-    fast = model.reflected_irradiance(points, normals).sum(axis=0)
+        build_s, build_cpu_s = time.perf_counter() - start, time.process_time() - cpu
+    points, normals = free_space_receivers(geometry, num_receivers,
+                                           np.random.default_rng(0))
+    error = fast_path_error(model, points, normals)
     start = time.perf_counter()
-    reference = model.reflected_irradiance_reference(points, normals).sum(axis=0)
+    model.reflected_irradiance_reference(points, normals)
     reference_s = (time.perf_counter() - start) / len(points)
     start = time.perf_counter()
-    for _ in range(200):
-        model.reflected_irradiance(points[:3], normals[:3])
-    fast_s = (time.perf_counter() - start) / 200
-    rel = (fast - reference) / np.maximum(np.abs(reference), 1e-12)
-    return {"name": "reflections, nlos_env4, 3 bounces", "build_s": round(build_s, 1),
+    calls = 0
+    for i in range(0, len(points) - 2):
+        model.reflected_total(points[i:i + 3], normals[i:i + 3])
+        calls += 1
+    fast_s = (time.perf_counter() - start) / calls
+    return {"name": f"reflections, {Path(scene_path).stem}, 3 bounces",
+            "build_s": round(build_s, 1), "build_cpu_s": round(build_cpu_s, 1),
+            "patches": len(model.patches), "volume_rows": len(model.volume.probes),
             "fast_gather_3_receivers_us": round(fast_s * 1e6, 1),
             "reference_gather_per_receiver_ms": round(reference_s * 1e3, 2),
-            "fast_vs_reference_rms_rel_error": round(float(np.sqrt(np.mean(rel**2))), 4),
-            "fast_vs_reference_max_rel_error": round(float(np.max(np.abs(rel))), 4),
+            "fast_vs_reference_rms_rel_error": round(error.rms, 4),
+            "fast_vs_reference_max_rel_error": round(error.max_abs, 4),
             "receivers": len(points)}
 
 
@@ -173,7 +177,8 @@ def episode_line(r: dict) -> str:
 
 
 def reflections_line(r: dict) -> str:
-    return (f"{r['name']}: precompute {r['build_s']} s, fast gather "
+    return (f"{r['name']}: precompute {r['build_s']} s ({r['build_cpu_s']} s CPU; "
+            f"{r['patches']} patches, {r['volume_rows']} volume nodes), fast gather "
             f"{r['fast_gather_3_receivers_us']} us per 3 receivers, brute force "
             f"{r['reference_gather_per_receiver_ms']} ms per receiver; fast vs brute force "
             f"over {r['receivers']} random receivers: rms "
@@ -197,8 +202,9 @@ def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False, one_core: bool
         for bench in (bench_default_landing, bench_nlos_episode, bench_apriltag_landing):
             results.append(bench(repeats))
             log(episode_line(results[-1]))
-        results.append(bench_reflections())
-        log(reflections_line(results[-1]))
+        for scene in (DOOR_SCENE, HALL_SCENE):
+            results.append(bench_reflections(scene))
+            log(reflections_line(results[-1]))
     if json_path:
         with open(json_path, "w") as f:
             json.dump(results, f, indent=2)

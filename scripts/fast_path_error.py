@@ -1,0 +1,52 @@
+"""The reflections' fast path against the reference gather at random free-space
+receivers (issue 11: 3 % rms, 8 % max at >= 0.1 m from any surface).
+
+    python scripts/fast_path_error.py scenes/nlos_env4.yaml [more scenes] \
+        [--receivers 300] [--seed 1] [--json out.json]
+"""
+
+import argparse
+import json
+
+import numpy as np
+
+from aira_drake.evaluation.fast_path_error import fast_path_error, free_space_receivers
+from aira_drake.light.emitters import emitters_from_scene
+from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
+from aira_drake.scene.geometry import SceneGeometry
+from aira_drake.scene.loading import load_scene, scene_content_hash
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="+", help="scene YAML files")
+    parser.add_argument("--receivers", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--clearance-m", type=float, default=0.1)
+    parser.add_argument("--json", default=None, help="write the results to this file")
+    args = parser.parse_args()
+    out = {}
+    for path in args.scenes:
+        scene = load_scene(path)
+        geometry = SceneGeometry.from_scene(scene)
+        model = ReflectionModel.build(geometry, emitters_from_scene(scene),
+                                      cache_dir=default_cache_dir(),
+                                      scene_hash=scene_content_hash(path))
+        p, n = free_space_receivers(geometry, args.receivers,
+                                    np.random.default_rng(args.seed),
+                                    clearance_m=args.clearance_m)
+        err = fast_path_error(model, p, n)
+        print(f"{path}: {args.receivers} receivers, rms {100 * err.rms:.1f} %, "
+              f"max {100 * err.max_abs:.1f} %, 95th percentile "
+              f"{100 * np.percentile(np.abs(err.relative), 95):.1f} %")
+        for w in err.worst(3):
+            print(f"   {w['point_m']} n {w['normal']}: {100 * w['relative_error']:+.1f} %")
+        out[path] = {"receivers": args.receivers, "seed": args.seed, "rms": err.rms,
+                     "max_abs": err.max_abs, "worst": err.worst(10)}
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
