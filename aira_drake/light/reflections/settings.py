@@ -16,14 +16,17 @@ class ReflectionSettings:
     bounces: int = 3  # K: reflection orders computed (issue 4: default 3)
     # m, longest patch edge away from emitters and shadow edges. The first bounce does
     # not depend on it (traced exactly at each ray's hit point); later bounces changed
-    # by < 2 % between 0.75 m and 0.5 m in nlos_env4 (docs/light.md).
-    patch_size_m: float = 0.75
+    # by < 2 % between 0.75 m and 0.5 m in nlos_env4 (docs/light.md), and the transfer
+    # matrix costs the square of the patch count.
+    patch_size_m: float = 1.0
     # ... unless the scene would then have more base patches than this: the transfer
-    # matrix is P^2 float32 (6000 patches: 144 MB) and its visibility P^2 / 2 rays.
-    # los_hall (2160 m^2) then gets 0.85 m patches.
-    max_base_patches: int = 6000
-    # Patches near an emitter: longest edge <= this x distance to the emitter.
-    emitter_refinement: float = 0.5
+    # matrix is P^2 float32 (5000 patches: 100 MB) and its visibility P^2 / 2 rays.
+    # los_hall (2160 m^2) then gets 0.93 m patches.
+    max_base_patches: int = 5000
+    # Patches near an emitter: longest edge <= this x distance to the emitter. Only the
+    # patches' own direct light (a 16-point rule) feeds bounces 2 and on; 1.0 was
+    # 0.5's 3 % on the first bounce over a plane when the first bounce read patches.
+    emitter_refinement: float = 1.0
     min_patch_m: float = 0.01  # m, the emitter refinement stops at this edge length
     # m, patches an emitter's shadow edge crosses (some of their 16 test points lit,
     # some not) are halved down to this longest edge.
@@ -40,8 +43,8 @@ class ReflectionSettings:
     volume_spacing_m: float = 0.5
     # ... coarser where the scene's box would need more nodes than this: each node
     # costs a gather of volume_rays rays (~5 ms on one core). los_hall (30 x 30 x 3 m)
-    # then gets 0.72 m.
-    max_volume_nodes: int = 8000
+    # then gets 0.9 m.
+    max_volume_nodes: int = 4000
     # Rays per volume node (spread evenly over the sphere), gathered once for all of
     # the node's receiver normals.
     volume_rays: int = 2048
@@ -51,9 +54,10 @@ class ReflectionSettings:
     # A cell whose centre trilinear interpolation misses by more than this (relative)
     # gets a brick of 27 nodes at half the spacing (volume.py, step 3).
     volume_refine_tolerance: float = 0.05
-    # ... the worst cells first, at most this many bricks (each costs 18 gathers):
-    # nlos_env4 uses 817 of its 1440 cells.
-    max_volume_bricks: int = 1000
+    # ... the worst cells first, while the volume's gathers (grid nodes, cell centres,
+    # 18 per brick; ~5 ms each on one core) stay within this budget: nlos_env4 (1820
+    # nodes, 1440 cells, 817 cells over the tolerance) gets 485 bricks, los_hall 255.
+    max_volume_gathers: int = 12000
     # Receiver normals per node: a side x side octahedral grid (octahedral.py), odd so
     # that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
     # 169 normals ~0.13 rad apart halve the error of 9 x 9 (measured, los_hall).
@@ -66,7 +70,7 @@ class ReflectionSettings:
             raise ValueError("volume_normal_side must be odd and >= 3, got "
                              f"{self.volume_normal_side}")
         for name in ("max_base_patches", "gather_rays", "volume_rays", "max_volume_nodes",
-                     "max_volume_bricks"):
+                     "max_volume_gathers"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("patch_size_m", "emitter_refinement", "min_patch_m",

@@ -172,7 +172,9 @@ class IrradianceVolume:
         miss = np.abs(guess - seen) / np.maximum(seen, np.maximum(floor, 1e-300))
         worst = miss.max(axis=1)
         refine = np.flatnonzero(worst > settings.volume_refine_tolerance)
-        refine = refine[np.argsort(-worst[refine], kind="stable")][:settings.max_volume_bricks]
+        # the gather budget left after the grid and the centres: 18 new nodes per brick
+        budget = settings.max_volume_gathers - int(self.valid.sum()) - len(todo)
+        refine = refine[np.argsort(-worst[refine], kind="stable")][:max(budget // 18, 0)]
         refine.sort()
         cells, centre_probes = todo[refine], exact[refine]
         if not len(cells):
