@@ -18,8 +18,8 @@ from aira_drake.vehicle import airframe as vehicle
 from aira_drake.vehicle.control import FlightControllerGains, hover_trim_integral
 from aira_drake.light.daylight import Daylight
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
-from aira_drake.light.reflections.settings import ReflectionSettings
+from aira_drake.light.reflections.model import default_cache_dir
+from aira_drake.light.scene_reflections import scene_reflections
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_faults, validate_scenario)
 from aira_drake.scene.loading import scene_content_hash
@@ -153,9 +153,9 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
                                    for e in emitters]))
     bulb.set_name(BULB)
     if reflections is None and scenario.reflection_bounces > 0:
-        reflections = ReflectionModel.build(
-            geometry, emitters, ReflectionSettings(bounces=scenario.reflection_bounces),
-            cache_dir=default_cache_dir(), scene_hash=scene_content_hash(scenario.scene_file))
+        reflections = scene_reflections(
+            geometry, emitters, scenario.reflection_bounces, cache_dir=default_cache_dir(),
+            scene_hash=scene_content_hash(scenario.scene_file))
     transport = builder.AddSystem(LightTransport(
         geometry, emitters, rig, scenario.photodiode, reflections,
         spectral_weights=spectra.emitter_weights(scene.emitters, scenario.filters),

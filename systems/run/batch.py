@@ -79,21 +79,18 @@ def prepared_scene(scenario: Scenario, light_source: str):
     key = (scenario.scene_file, light_source, scenario.reflection_bounces)
     if key not in cache:
         from aira_drake.light import emitters
-        from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
-        from aira_drake.light.reflections.settings import ReflectionSettings
+        from aira_drake.light.reflections.model import default_cache_dir
+        from aira_drake.light.scene_reflections import scene_reflections
         from aira_drake.scene.geometry import SceneGeometry
         from aira_drake.scene.loading import scene_content_hash
 
         scene = episode_scene(scenario, light_source)
         geometry = SceneGeometry.from_scene(scene)
-        reflections = None
-        if scenario.reflection_bounces > 0:
-            # As MakeLandingDiagram builds them; the emitters enter the cache key.
-            reflections = ReflectionModel.build(
-                geometry, emitters.emitters_from_scene(scene),
-                ReflectionSettings(bounces=scenario.reflection_bounces),
-                cache_dir=default_cache_dir(),
-                scene_hash=scene_content_hash(scenario.scene_file))
+        # As MakeLandingDiagram builds them; the emitters enter the cache key. Workers
+        # that start on the same scene build it once (the others wait for its file).
+        reflections = scene_reflections(
+            geometry, emitters.emitters_from_scene(scene), scenario.reflection_bounces,
+            cache_dir=default_cache_dir(), scene_hash=scene_content_hash(scenario.scene_file))
         cache[key] = (scene, geometry, reflections)
     return cache[key]
 
