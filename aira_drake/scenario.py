@@ -45,11 +45,13 @@ class Scenario:
     # Guidance runs at the photodiode sample rate's half: each step sees fresh samples.
     guidance_rate_hz: float = 25.0
     bulb_power_scale: float = 1.0  # 0 switches the bulb off for the whole episode
-    # Diffuse wall reflections up to this order join the direct light at the photodiodes
-    # (aira_drake.light.reflections.model; the per-scene precomputation is cached on disk under
-    # .cache/reflections, keyed by the scene's content). 0 = direct light only, the
-    # default while the LOS regression is calibrated on direct light; NLOS needs >= 1.
-    reflection_bounces: int = 0
+    # Diffuse reflections of the walls, floor and ceiling up to this order join the direct
+    # light at the photodiodes (aira_drake.light.reflections.model; the per-scene
+    # precomputation is cached on disk under .cache/reflections, keyed by the scene's
+    # content). 3 by default, LOS included: a real room reflects, so reflected light is
+    # part of the realistic case (and NLOS needs it). The ideal, direct-only case is an
+    # explicit `reflection_bounces: 0`.
+    reflection_bounces: int = 3
     photodiode: Opt101Params = dataclasses.field(default_factory=Opt101Params)
     adc: AdcParams = dataclasses.field(default_factory=AdcParams)
     servo: ServoParams = dataclasses.field(default_factory=ServoParams)

@@ -20,7 +20,8 @@ def parse_args(argv=None):
     parser.add_argument("--seed", type=int)
     parser.add_argument("--duration", type=float, help="simulated seconds before timeout")
     parser.add_argument("--reflections", type=int, metavar="K",
-                        help="diffuse reflection orders added to the light (default 0)")
+                        help="diffuse reflection orders added to the direct light (default: "
+                        "the scenario's, 3 unless it says otherwise; 0: direct light only)")
     parser.add_argument("--meshcat", action="store_true",
                         help="serve Meshcat and fly in real time so you can watch")
     parser.add_argument("--html", help="write a self-contained HTML replay here")

@@ -116,11 +116,19 @@ def derived_seed(sweep_seed: int, parameters: str) -> int:
     return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
 
 
+# Defaults that changed since episode keys were introduced, at their old values: the
+# digest is taken against these, so a row run under an old default never counts as done
+# under the new one (reflection_bounces went from 0 to 3; rows flown with reflections
+# keep their keys, direct-light rows of the old default get new ones).
+_KEY_BASELINE_OVERRIDES = {"reflection_bounces": 0}
+
+
 def _config_digest(base: Scenario) -> str:
     """8 hex digits over the base scenario's non-axis fields that differ from the
-    defaults: a changed setting (duration, bounces, noise...) makes new keys, so a rerun
-    with it does not take the old rows as done."""
-    defaults = dataclasses.asdict(Scenario())
+    key baseline (the defaults, _KEY_BASELINE_OVERRIDES applied): a changed setting
+    (duration, bounces, noise...) makes new keys, so a rerun with it does not take the
+    old rows as done."""
+    defaults = dataclasses.asdict(dataclasses.replace(Scenario(), **_KEY_BASELINE_OVERRIDES))
     changed = {k: v for k, v in dataclasses.asdict(base).items()
                if k not in _AXIS_FIELDS and v != defaults.get(k)}
     text = json.dumps(changed, sort_keys=True, default=repr)

@@ -16,6 +16,14 @@ def test_the_example_scenario_loads_and_resolves_its_scene():
     assert scenario.rig == "aira" and scenario.start == [3.0, 0.0, 1.1]
     assert Path(scenario.scene_file).resolve() == (REPO / "scenes" / "los_hall.yaml").resolve()
     assert scenario.photodiode.active_area_m2 == pytest.approx(5.2e-6)  # OPT101 default
+    assert scenario.reflection_bounces == 3  # the default: LOS episodes reflect too
+
+
+def test_reflections_are_on_by_default_and_direct_light_only_is_explicit(tmp_path):
+    assert Scenario().reflection_bounces == 3
+    f = tmp_path / "direct.yaml"
+    f.write_text(f"scene_file: {REPO / 'scenes' / 'los_hall.yaml'}\nreflection_bounces: 0\n")
+    assert load_scenario(f).reflection_bounces == 0
 
 
 def test_nested_parameters_can_be_overridden(tmp_path):
@@ -35,6 +43,7 @@ def test_nested_parameters_can_be_overridden(tmp_path):
     ("duration_s: -3\n", "duration_s", "> 0"),
     ("start: [1, 2]\n", "start", "[x, y, z]"),
     ("adc: {bitz: 3}\n", "adc.bitz", "unknown key"),
+    ("reflection_bounces: -1\n", "reflection_bounces", ">= 0"),
 ])
 def test_bad_scenarios_name_the_key(tmp_path, text, key, words):
     f = tmp_path / "bad.yaml"
