@@ -2,6 +2,7 @@
 # Schema: aira_drake/evaluation/paper/grids.py (PaperGrid); paths relative to the repository root.
 name: full
 scene: scenes/los_hall.yaml
+reflection_bounces: 3   # LOS episodes: the hall's reflections (0: direct light only)
 workers: 2
 light_field:   # figure 1: 12 x 12 starts in one quadrant, 4 sources, ArPD6
   sources: [ir_bulb, vcsel_no_lens, vcsel_lens1, vcsel_lens2]

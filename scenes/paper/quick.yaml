@@ -2,6 +2,7 @@
 # Same experiments as full.yaml on coarser grids and fewer runs.
 name: quick
 scene: scenes/los_hall.yaml
+reflection_bounces: 3   # LOS episodes: the hall's reflections (0: direct light only)
 workers: 2
 light_field:
   sources: [ir_bulb, vcsel_no_lens, vcsel_lens1, vcsel_lens2]

@@ -2,6 +2,7 @@
 # and figure runs, on one or two episodes per experiment (~1 minute on 2 cores).
 name: tiny
 scene: scenes/los_hall.yaml
+reflection_bounces: 3   # LOS episodes: the hall's reflections (0: direct light only)
 workers: 2
 light_field:
   sources: [ir_bulb, vcsel_lens1]

@@ -64,11 +64,13 @@ def experiment_sweeps(grid: PaperGrid, experiment: str) -> list[SweepSpec]:
     hall = str(repo_path(grid.scene))
 
     def sweep(rig_names, starts, seeds, scene=hall, light_sources=(), start_names=(),
-              **fields):
+              reflection_bounces=grid.reflection_bounces, **fields):
         known = [r for r in rig_names if rig_available(r)]
         if not known or not (starts or start_names):
             return []
-        return [SweepSpec(scenario=Scenario(scene_file=str(scene), **fields), rigs=known,
+        base = Scenario(scene_file=str(scene), reflection_bounces=reflection_bounces,
+                        **fields)
+        return [SweepSpec(scenario=base, rigs=known,
                           starts=[list(p) for p in starts], start_names=list(start_names),
                           light_sources=list(light_sources),
                           episode_seeds=[int(s) for s in seeds])]

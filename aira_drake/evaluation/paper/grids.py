@@ -166,6 +166,10 @@ class NlosExperiment:
 class PaperGrid:
     name: str = "full"
     scene: str = "scenes/los_hall.yaml"  # the LOS scene, relative to the repository root
+    # Diffuse reflection orders of the LOS scene in every episode experiment but NLOS
+    # (which has its own): 3, as every scenario by default; 0 = the ideal direct-only
+    # case. The light-only figures (tilt, yaw, directions) are free-field, direct light.
+    reflection_bounces: int = 3
     workers: int = 2  # episode processes
     light_field: LightFieldExperiment = dataclasses.field(default_factory=LightFieldExperiment)
     num_pd: NumPdExperiment = dataclasses.field(default_factory=NumPdExperiment)
@@ -206,6 +210,10 @@ def validate_grid(grid: PaperGrid, file="<grid>") -> None:
             raise SceneError(file, key, "needs points_per_side >= 1, max_m > 0, height_m > 0")
     if grid.workers < 1:
         raise SceneError(file, "workers", f"must be >= 1, got {grid.workers}")
+    for key, bounces in (("reflection_bounces", grid.reflection_bounces),
+                         ("nlos.reflection_bounces", grid.nlos.reflection_bounces)):
+        if bounces < 0:
+            raise SceneError(file, key, f"must be >= 0, got {bounces}")
     if not 0.0 < grid.range.reliable_fraction <= 1.0:
         raise SceneError(file, "range.reliable_fraction", "must lie in (0, 1]")
     for i, env in enumerate(grid.nlos.envs):
