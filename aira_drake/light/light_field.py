@@ -25,37 +25,47 @@ from aira_drake.light.direct import direct_irradiance
 NORMAL_MODES = ("down", "side")
 
 
+# How point_irradiance gathers the reflections: the irradiance volume the landing
+# simulation reads at every step, or the brute-force gather over every patch.
+REFLECTION_METHODS = ("fast", "reference")
+DIRECT_ONLY = "direct_only"  # the "method" of a query without reflections (bounces 0)
+
+
 def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
-                     bounces: int = 0, cache_dir=None, scene_hash: str | None = None
-                     ) -> dict:
+                     bounces: int = 3, method: str = "fast", cache_dir=None,
+                     scene_hash: str | None = None) -> dict:
     """Irradiance (W/m^2) on an ideal cosine receiver at p_W with normal n_W.
 
-    Returns {"direct_w_m2": float, "reflected_w_m2": [per bounce], "total_w_m2": float}.
-    ``bounces`` K > 0 adds the diffuse reflections of orders 1..K
-    (reflections.ReflectionModel, default settings, the reference gather over every
-    patch); ``cache_dir`` holds its per-scene precomputation (None: not cached) and
-    ``scene_hash`` (scene.scene_content_hash) enters the cache key. With bounces 0,
-    ``reflected_w_m2`` is [].
+    Returns {"direct_w_m2": float, "reflected_w_m2": [per bounce], "total_w_m2": float,
+    "bounces": K, "method": str}. ``bounces`` K > 0 adds the diffuse reflections of
+    orders 1..K (reflections.ReflectionModel, default settings) gathered by ``method``:
+    "fast", the irradiance volume, which is what the flight's photodiodes receive
+    (ReflectionModel.reflected_irradiance), or "reference", the brute-force gather over
+    every patch (reflected_irradiance_reference). With bounces 0, ``reflected_w_m2``
+    is [] and "method" is DIRECT_ONLY. ``cache_dir`` holds the per-scene precomputation
+    (None: not cached) and ``scene_hash`` (scene.scene_content_hash) enters its key.
     """
+    from aira_drake.light.scene_reflections import scene_reflections
+
     if bounces < 0:
         raise ValueError(f"bounces must be >= 0, got {bounces}")
+    if method not in REFLECTION_METHODS:
+        raise ValueError(f"method must be one of {REFLECTION_METHODS}, got {method!r}")
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters_mod.emitters_from_scene(scene)
     p = np.asarray(p_W, float)[None, :]
     n = np.asarray(n_W, float)[None, :]
     direct = float(direct_irradiance(geometry, sources, p, n, fov_deg=fov_deg)[0])
     reflected: list[float] = []
-    if bounces > 0:
-        from aira_drake.light.reflections.model import ReflectionModel
-        from aira_drake.light.reflections.settings import ReflectionSettings
-
-        model = ReflectionModel.build(
-            geometry, sources, ReflectionSettings(bounces=bounces),
-            cache_dir=cache_dir, scene_hash=scene_hash)
-        reflected = [float(e) for e in
-                     model.reflected_irradiance_reference(p, n, fov_deg=fov_deg)[:, 0]]
+    model = scene_reflections(geometry, sources, bounces, cache_dir=cache_dir,
+                              scene_hash=scene_hash)
+    if model is not None:
+        gather = (model.reflected_irradiance if method == "fast"
+                  else model.reflected_irradiance_reference)
+        reflected = [float(e) for e in gather(p, n, fov_deg=fov_deg)[:, 0]]
     return {"direct_w_m2": direct, "reflected_w_m2": reflected,
-            "total_w_m2": direct + sum(reflected)}
+            "total_w_m2": direct + sum(reflected), "bounces": int(bounces),
+            "method": method if bounces > 0 else DIRECT_ONLY}
 
 
 def map_center_W(scene: scene_mod.Scene) -> np.ndarray:

@@ -25,8 +25,9 @@ def run_script(name: str, *args) -> subprocess.CompletedProcess:
                           cwd=REPO, capture_output=True, text=True, timeout=120)
 
 
-def irradiance_json(scene, at, normal) -> dict:
-    proc = run_script("irradiance.py", scene, "--at", *at, "--normal", *normal, "--json")
+def irradiance_json(scene, at, normal, *options) -> dict:
+    proc = run_script("irradiance.py", scene, "--at", *at, "--normal", *normal, *options,
+                      "--json")
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
@@ -46,9 +47,11 @@ def direct_closed_form(p_S, p, n, intensity_w_sr_of_theta, t_glass) -> float:
     ((3.0, -1.0, 0.5), (-1.0, 0.2, -0.3), False),
 ])
 def test_irradiance_matches_lambertian_closed_form(at, normal, through_glass):
-    out = irradiance_json(LAMBERTIAN, at, normal)
-    assert set(out) == {"direct_w_m2", "reflected_w_m2", "total_w_m2"}
-    assert out["reflected_w_m2"] == []
+    # the closed form is the direct light alone: ask for no reflections
+    out = irradiance_json(LAMBERTIAN, at, normal, "--bounces", 0)
+    assert set(out) == {"direct_w_m2", "reflected_w_m2", "total_w_m2", "bounces", "method"}
+    assert out["reflected_w_m2"] == [] and out["bounces"] == 0
+    assert out["method"] == "direct_only"
     # tests/scenes/lambertian_room.yaml: m = 2, P = 0.5 W at (0, 0, 0.05), glass 0.95
     m, power = 2.0, 0.5
     p_S = np.array([0.0, 0.0, 0.05])
@@ -65,7 +68,7 @@ def test_irradiance_matches_lambertian_closed_form(at, normal, through_glass):
 
 def test_irradiance_matches_default_scene_with_paper_bulb():
     at, normal = (0.5, 0.0, 1.1), (0.0, 0.0, -1.0)
-    out = irradiance_json(LOS_HALL, at, normal)
+    out = irradiance_json(LOS_HALL, at, normal, "--bounces", 0)  # the direct closed form
     scene = load_scene(LOS_HALL)
     config = scene.emitters[0]
     pattern = emitters.make_pattern(config.pattern)
@@ -100,35 +103,69 @@ def test_irradiance_bounces_per_order(tmp_path):
     # tilted up: sees the ceiling the order-2 source (pointing up) lights
     at, normal = (1.0, 0.5, 1.2), (0.6, 0.0, 0.8)
     cache = tmp_path / "cache"
-    proc = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
-                      "--bounces", 2, "--cache-dir", cache, "--json")
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
+    options = ("--bounces", 2, "--reference", "--cache-dir", cache)
+    out = irradiance_json(LAMBERTIAN, at, normal, *options)
+    assert out["method"] == "reference" and out["bounces"] == 2
     direct, orders = out["direct_w_m2"], out["reflected_w_m2"]
     assert len(orders) == 2 and all(e > 0.0 for e in orders)
     assert out["total_w_m2"] == pytest.approx(direct + sum(orders), rel=1e-12)
-    assert direct == irradiance_json(LAMBERTIAN, at, normal)["direct_w_m2"]
-    # order 1 against an independent quadrature over the room's faces
+    assert direct == irradiance_json(LAMBERTIAN, at, normal, "--bounces", 0)["direct_w_m2"]
+    # order 1 of the brute-force gather against an independent quadrature over the
+    # room's faces
     scene = load_scene(LAMBERTIAN)
     assert orders[0] == pytest.approx(barry_first_bounce(scene, at, normal), rel=0.02)
     # the precomputation went to the cache and is reused, with the same answer
     assert len(list(cache.glob("reflections-*.npz"))) == 1
-    again = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
-                       "--bounces", 2, "--cache-dir", cache, "--json")
-    assert json.loads(again.stdout) == out
+    assert irradiance_json(LAMBERTIAN, at, normal, *options) == out
     human = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
-                       "--bounces", 2, "--cache-dir", cache)
+                       *options)
     assert human.returncode == 0 and "reflected [" in human.stdout
-    assert f"{orders[0]:.6g}" in human.stdout
+    assert f"{orders[0]:.6g}" in human.stdout and "brute-force" in human.stdout
+
+
+def test_irradiance_defaults_to_three_bounces_on_the_flights_fast_path(tmp_path):
+    from aira_drake.light.scene_reflections import scene_reflections
+    from aira_drake.scene.geometry import SceneGeometry
+    from aira_drake.scene.loading import scene_content_hash
+
+    at, normal = (1.0, 0.5, 1.2), (0.6, 0.0, 0.8)
+    cache = tmp_path / "cache"
+    out = irradiance_json(LAMBERTIAN, at, normal, "--cache-dir", cache)
+    assert out["method"] == "fast" and out["bounces"] == 3
+    assert len(out["reflected_w_m2"]) == 3
+    # what the landing simulation's photodiodes receive (LightTransport's call), from
+    # the precomputation the script cached
+    scene = load_scene(LAMBERTIAN)
+    model = scene_reflections(SceneGeometry.from_scene(scene),
+                              emitters.emitters_from_scene(scene), 3, cache_dir=cache,
+                              scene_hash=scene_content_hash(LAMBERTIAN))
+    assert model.from_cache
+    flight = float(model.reflected_total(np.array([at]), np.array([normal]))[0])
+    assert sum(out["reflected_w_m2"]) == pytest.approx(flight, rel=1e-9)
+    # the brute-force gather: the same direct light, reflections within the fast
+    # path's error (a few per cent here)
+    reference = irradiance_json(LAMBERTIAN, at, normal, "--reference", "--cache-dir", cache)
+    assert reference["direct_w_m2"] == out["direct_w_m2"]
+    assert sum(out["reflected_w_m2"]) == pytest.approx(sum(reference["reflected_w_m2"]),
+                                                       rel=0.05)
+    human = run_script("irradiance.py", LAMBERTIAN, "--at", *at, "--normal", *normal,
+                       "--cache-dir", cache)
+    assert human.returncode == 0 and "3 bounces, fast path" in human.stdout
 
 
 def test_irradiance_human_line_and_bad_bounces():
-    proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1)
+    proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1,
+                      "--bounces", 0)
     assert proc.returncode == 0 and "W/m^2" in proc.stdout and "direct" in proc.stdout
+    assert "(direct light only)" in proc.stdout
     proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1,
                       "--bounces", -1, "--json")
     assert proc.returncode == 2
     assert "bounces must be >= 0" in proc.stderr and proc.stdout == ""
+    assert "Traceback" not in proc.stderr
+    proc = run_script("irradiance.py", LOS_HALL, "--at", 0, 0, 1, "--normal", 0, 0, -1,
+                      "--bounces", 0, "--reference")
+    assert proc.returncode == 2 and "--reference" in proc.stderr
     assert "Traceback" not in proc.stderr
 
 
