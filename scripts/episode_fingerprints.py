@@ -103,7 +103,7 @@ def episode_fingerprint(scenario: Scenario) -> dict:
 def light_fingerprint(scene_name, point, normal, bounces) -> dict:
     scene = load_scene(SCENES / scene_name)
     value = point_irradiance(scene, np.array(point, float), np.array(normal, float),
-                             bounces=bounces, cache_dir=default_cache_dir(),
+                             bounces=bounces, method="reference", cache_dir=default_cache_dir(),
                              scene_hash=scene_content_hash(SCENES / scene_name))
     return json.loads(json.dumps(value, default=float))
 

@@ -7,9 +7,10 @@ normal, an ideal cosine receiver):
   ``irradiancemeter`` disk at the receiver, the ``path`` integrator with
   ``hide_emitters`` and Russian roulette off (:func:`reflected_irradiance_by_bounce`);
 - ours: ReflectionModel (default settings, cached per scene) through its brute-force
-  gather, ``reflected_irradiance_reference`` (what ``point_irradiance(..., bounces=K)``
-  and ``scripts/irradiance.py --bounces K`` report), and its fast path,
-  ``reflected_irradiance`` (what the flights' photodiodes receive);
+  gather, ``reflected_irradiance_reference`` (what ``point_irradiance(...,
+  method="reference")`` and ``scripts/irradiance.py --reference`` report), and its fast
+  path, ``reflected_irradiance`` (what the flights' photodiodes receive, and
+  irradiance.py's default);
 - the direct light of both, as a check that the two scenes agree (sources, glass,
   occlusion).
 

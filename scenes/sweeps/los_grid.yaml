@@ -1,5 +1,7 @@
 # A small line-of-sight grid: 4 rigs x 3 starts x 2 headings x 2 seeds = 48 episodes in
-# the hall (direct light only, as the LOS calibration). About 1 s of CPU per episode.
+# the hall, with its diffuse reflections (3 bounces, the scenario default; set
+# `reflection_bounces: 0` in the scenario for direct light only). The first run
+# precomputes the hall's reflections (about a minute, cached in .cache/reflections).
 #   python scripts/sweep.py scenes/sweeps/los_grid.yaml --out results/los_grid.csv
 # Any field of aira_drake.evaluation.sweep_spec.SweepSpec may be set; paths are relative
 # to this file.

@@ -5,7 +5,7 @@
 scenario:
   scene_file: ../nlos_env1.yaml   # replaced by each entry of `scenes`
   rig: aira
-  reflection_bounces: 3
+  reflection_bounces: 3   # the default, spelled out: the openings are lit by reflections
   duration_s: 150.0
 scenes: [../nlos_env1.yaml, ../nlos_env2.yaml, ../nlos_env3.yaml, ../nlos_env4.yaml,
          ../nlos_env5.yaml]

@@ -3,6 +3,8 @@ grid, derived and given seeds, the results file, resuming, interruption, worker-
 independence and the Dask runner."""
 
 import dataclasses
+import hashlib
+import json
 import os
 import signal
 import subprocess
@@ -91,6 +93,19 @@ def test_a_changed_base_setting_makes_new_keys_but_keeps_the_seeds():
         tiny_spec(scenario=Scenario(scene_file=HALL, rig="arpd3", duration_s=20.0)))
     assert not {e.key for e in short} & {e.key for e in longer}
     assert [e.scenario.seed for e in short] == [e.scenario.seed for e in longer]
+
+
+def test_direct_light_rows_keep_their_keys_and_the_reflecting_default_gets_new_ones():
+    def keys(**fields):
+        scenario = Scenario(scene_file=HALL, rig="arpd3", duration_s=10.0, **fields)
+        return {e.key for e in expand(tiny_spec(scenario=scenario))}
+
+    default, direct = keys(), keys(reflection_bounces=0)
+    assert keys(reflection_bounces=3) == default and not default & direct
+    # Rows flown when direct light was the default are found again under
+    # reflection_bounces 0: their digest is over the settings that differ from it.
+    old_digest = hashlib.sha256(json.dumps({"duration_s": 10.0}).encode()).hexdigest()[:8]
+    assert all(k.endswith(f"|cfg={old_digest}") for k in direct)
 
 
 @pytest.mark.parametrize("yaml_text, key, words", [
@@ -300,8 +315,16 @@ def test_a_failing_episode_is_reported_not_appended_and_the_others_still_run(tmp
 def test_a_worker_builds_the_scene_with_the_swept_light_source():
     from systems.run.batch import prepared_scene
 
+    # vcsel_lens1: the source the paper pipeline's tiny grid flies in the hall too, so the
+    # two share one reflection precomputation.
     (episode,) = expand(tiny_spec(starts=[[0.5, 0.0, 1.1]], seeds=1,
-                                  light_sources=["vcsel_lens2"]))
+                                  light_sources=["vcsel_lens1"]))
     scene, geometry, reflections = prepared_scene(episode.scenario, episode.light_source)
-    assert [e.pattern.name for e in scene.emitters] == ["vcsel_lens2"]
-    assert reflections is None  # the base scenario has no reflection bounces
+    assert [e.pattern.name for e in scene.emitters] == ["vcsel_lens1"]
+    # the reflections (3 bounces, the default) are those of the swapped light
+    assert reflections.bounces == 3
+    (source,) = reflections.emitters
+    swapped = emitters.emitters_from_scene(scene)[0]
+    theta = np.linspace(0.0, np.pi, 19)
+    np.testing.assert_array_equal(source.pattern.intensity_per_watt(theta),
+                                  swapped.pattern.intensity_per_watt(theta))
