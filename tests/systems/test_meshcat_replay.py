@@ -219,7 +219,10 @@ def test_replay_renders_the_run_in_headless_chromium(replay_html, tmp_path):
 
 # The real episode: arpd3 from 0.4 m off the pad, 1 m above it; lands in ~7.4 s of
 # simulated time (~2 s of wall time).
-REAL_SCENARIO = dict(rig="arpd3", start=[0.4, 0.0, 1.1], seed=2)
+# Direct light only: with reflections the floor carries the reflected-light heat map
+# (tests/systems/test_light_display.py), and the colour masks below look for the plain
+# grey floor of systems/plant/scene_plant.py.
+REAL_SCENARIO = dict(rig="arpd3", start=[0.4, 0.0, 1.1], seed=2, reflection_bounces=0)
 REAL_MID_S = 1.0  # s, in "arpd" (until ~2.2 s): the drone still at its start height
 
 
