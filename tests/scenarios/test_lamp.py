@@ -3,8 +3,9 @@
 Paper ("External Light Sources"): the lamp changes the light field at 1.1 m, and the
 filters remove "almost completely" its impact. What the spectra give instead: the
 default stack cuts the lamp's share of the signal 6.6x against the bulb's, but a bare
-100 W lamp 0.8 m away still out-shines the bulb at 1.1 m over the pad. Direct light only
-(reflection_bounces = 0, the scenario default).
+100 W lamp 0.8 m away still out-shines the bulb at 1.1 m over the pad. The shares over
+the pad are of the direct light; the episodes fly with the scenario default's diffuse
+reflections (3 bounces) of both sources.
 """
 
 from pathlib import Path
@@ -70,7 +71,8 @@ def test_aira_lands_beside_the_lamp_with_filters_and_not_without():
     assert filtered.landing_error_m < 0.10
     bare = run_episode(Scenario(filters=[], **kwargs))
     # Bare photodiodes: the lamp's slope over the pad keeps the array from finding
-    # equal readings; the drone hovers between pad and lamp until the time runs out.
+    # equal readings; the drone hovers between pad and lamp until the time runs out, or
+    # comes down beside the pad.
     assert not (bare.outcome == "landed" and bare.landing_error_m < 0.10), \
         bare.summary_line()
 
