@@ -153,6 +153,15 @@ def test_experiments_keep_the_seeds_and_starts_the_grid_names():
     los = ex.experiment_episodes(grid, "los")
     assert [e.scenario.seed for e in los] == grid.los.seeds * len(los)
     assert all(e.scenario.duration_s == grid.los.duration_s for e in los)
+    # Every episode experiment reflects (3 bounces, as every scenario); a grid's
+    # reflection_bounces: 0 asks for the hall's direct light only, NLOS keeping its own.
+    assert grid.reflection_bounces == 3
+    for experiment in ("light_field", "num_pd", "directions", "los", "range"):
+        assert all(e.scenario.reflection_bounces == 3
+                   for e in ex.experiment_episodes(grid, experiment)), experiment
+    direct = dataclasses.replace(grid, reflection_bounces=0)
+    assert {e.scenario.reflection_bounces for e in ex.experiment_episodes(direct, "los")} == {0}
+    assert ex.experiment_episodes(direct, "nlos")[0].scenario.reflection_bounces == 3
 
 
 def test_a_light_source_episode_flies_the_hall_with_only_its_pattern_swapped():
@@ -175,6 +184,9 @@ def test_a_bad_grid_names_the_key(tmp_path):
         load_grid(bad)
     bad.write_text("range: {trials: two}\n")
     with pytest.raises(SceneError, match="range.trials"):
+        load_grid(bad)
+    bad.write_text("reflection_bounces: -1\n")
+    with pytest.raises(SceneError, match="reflection_bounces"):
         load_grid(bad)
 
 
