@@ -21,6 +21,8 @@ import math
 from pathlib import Path
 
 from aira_drake.guidance import rigs
+from aira_drake.light.reflections.settings import (
+    TRANSPORT_VERSION as REFLECTION_TRANSPORT_VERSION)
 from aira_drake.scenario import Scenario, load_scenario, resolved_start, validate_scenario
 from aira_drake.scene.loading import load_scene
 from aira_drake.scene.placement import start_pose
@@ -125,12 +127,16 @@ _KEY_BASELINE_OVERRIDES = {"reflection_bounces": 0}
 
 def _config_digest(base: Scenario) -> str:
     """8 hex digits over the base scenario's non-axis fields that differ from the
-    key baseline (the defaults, _KEY_BASELINE_OVERRIDES applied): a changed setting
-    (duration, bounces, noise...) makes new keys, so a rerun with it does not take the
-    old rows as done."""
+    key baseline (the defaults, _KEY_BASELINE_OVERRIDES applied), and the reflection
+    transport's version where reflections are on: a changed setting (duration,
+    bounces, noise...) or transport makes new keys, so a rerun with it does not take
+    the old rows as done."""
     defaults = dataclasses.asdict(dataclasses.replace(Scenario(), **_KEY_BASELINE_OVERRIDES))
     changed = {k: v for k, v in dataclasses.asdict(base).items()
                if k not in _AXIS_FIELDS and v != defaults.get(k)}
+    if base.reflection_bounces > 0:
+        # rows flown on an older light transport are not this one's results
+        changed["reflection_transport"] = REFLECTION_TRANSPORT_VERSION
     text = json.dumps(changed, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:8]
 

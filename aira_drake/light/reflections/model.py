@@ -69,14 +69,14 @@ from aira_drake.light.reflections.patches import Patches, PatchTree, make_patche
 from aira_drake.light.reflections.radiosity import (bounce_irradiance,
                                                     patch_direct_irradiance,
                                                     transfer_matrix)
-from aira_drake.light.reflections.settings import ReflectionSettings
+from aira_drake.light.reflections.settings import TRANSPORT_VERSION, ReflectionSettings
 from aira_drake.light.reflections.volume import IrradianceVolume
 from aira_drake.paths import REFLECTIONS_CACHE_DIR
 from aira_drake.scene.geometry import SceneGeometry
 
 
 # Bump when the cache content or the method changes: old cache files are then ignored.
-CACHE_FORMAT_VERSION = 2
+CACHE_FORMAT_VERSION = TRANSPORT_VERSION
 
 
 def _unit(v):

@@ -8,6 +8,11 @@ from __future__ import annotations
 
 import dataclasses
 
+# The transport's version: bump when the method changes what it computes. It keys the
+# model's disk cache (model.py) and the sweeps' episode keys (evaluation.sweep_spec), so
+# neither reuses results of an older transport. 2: the ray gather of 2026-12-17.
+TRANSPORT_VERSION = 2
+
 
 @dataclasses.dataclass(frozen=True)
 class ReflectionSettings:
