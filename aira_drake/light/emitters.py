@@ -384,8 +384,10 @@ bulb's spectrum). Before spectra existed the model had no filters and the bulb w
 0.73 W; its signal at every point is the same now (to the 0.1 % of rounding 1.0897 W
 to 1.09 W in the scene files).
 
-Reflections are ignored (they add to what the photodiode sees, so the real bulb could
-be somewhat weaker). The pad glass does not enter: the ray leaves the bulb sideways,
+Reflections are left out, on purpose (revisited for issue 11, docs/light.md "Bulb
+power"): the paper does not say where it measured the 40 m, over open ground they add
+0.4 % there, and in a corridor or a large hall they would add about a quarter to the
+yaw-sweep contrast (a bulb of about 0.87 W). This is the open-field value. The pad glass does not enter: the ray leaves the bulb sideways,
 below the glass. The value scales as 1 / responsivity, whose reading off the datasheet
 curve is the largest uncertainty here. Scene files round it (los_hall.yaml, and the
 scene.Emitter default).

@@ -15,6 +15,7 @@ from aira_drake.evaluation.paper.grids import PaperGrid
 from aira_drake.evaluation.paper.results_dir import (experiment_rows, load_light_results,
                                                      load_trajectories, read_manifest)
 from aira_drake.evaluation.paper.values import PAPER_VALUES, PaperValue
+from aira_drake.light.reflections.settings import TRANSPORT_VERSION
 
 AGREE_LOW, AGREE_HIGH = 0.67, 1.5  # sim / paper within this band: "agrees"
 MIN_COVERAGE = 0.5  # a mean time or error needs touchdowns in half the episodes
@@ -266,6 +267,16 @@ def write_report(grid: PaperGrid, out_dir) -> Path:
              "success counts within one run of ten); a "
              f"mean time or error over fewer than {MIN_COVERAGE:.0%} touchdowns of its "
              "episodes disagrees. No parameter was tuned to any number below.", "",
+             f"Light: every episode experiment flies with {grid.reflection_bounces} "
+             "reflection bounces (NLOS with its own setting), on light transport "
+             f"version {TRANSPORT_VERSION}. Version 2 (issue 11) traces each gather "
+             "ray's hit point: its reference gather agrees with Mitsuba 3 within 3 % "
+             "(first bounce) and 5 % (bounces 1-3) on scenes with doors, corners and "
+             "obstacles; the fast path the flights read is within 3.3 % rms of it in "
+             "free space, up to 24 % off beside door and corner edges (docs/light.md). "
+             "Before it, LOS experiments saw direct light only, and the walls' light "
+             "through a door was overestimated up to 3.3x. The light-only figures "
+             "(tilt, yaw, direction sweeps) stay in free field, direct light.", "",
              "## Paper against simulation", "",
              "Simulated values are in the paper value's unit.", "",
              "| fig | quantity | paper | simulated | ratio | verdict | reproduced by |",
