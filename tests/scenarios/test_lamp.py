@@ -70,11 +70,13 @@ def test_aira_lands_beside_the_lamp_with_filters_and_not_without():
     assert filtered.outcome == "landed", filtered.summary_line()
     assert filtered.landing_error_m < 0.10
     bare = run_episode(Scenario(filters=[], **kwargs))
-    # Bare photodiodes: the lamp's slope over the pad keeps the array from finding
-    # equal readings; the drone hovers between pad and lamp until the time runs out, or
-    # comes down beside the pad.
-    assert not (bare.outcome == "landed" and bare.landing_error_m < 0.10), \
-        bare.summary_line()
+    # Bare photodiodes: the lamp's slope over the pad pulls the array's equal-readings
+    # point towards it. On direct light only the drone hovered until the time ran out.
+    # With the hall's reflections (issue 11's transport, on by default) the walls'
+    # light evens the field out, and it comes down on the pad's edge instead: 6.7-8.2 cm
+    # off centre over seeds 1-3, against 0.4-1.5 cm filtered.
+    assert bare.outcome != "landed" or bare.landing_error_m > 4 * max(
+        filtered.landing_error_m, 0.01), (filtered.summary_line(), bare.summary_line())
 
 
 def test_even_filtered_a_drone_approaching_over_the_lamp_is_captured_by_it():
