@@ -43,7 +43,7 @@ class ReflectionSettings:
     # a receiver near its horizon through a door needs many: in nlos_env4, facing the
     # dividing wall 0.6 m from it, 4096 rays are 15 % low against Mitsuba, 16384 1 %.
     gather_rays: int = 16384
-    # Fast path (volume.py): irradiance volume node spacing, m (the NLOS rooms: 1820
+    # Fast path (volume.py): irradiance volume node spacing, m (the NLOS rooms: 1911
     # nodes in nlos_env4) ...
     volume_spacing_m: float = 0.5
     # ... coarser where the scene's box would need more nodes than this: each node
@@ -60,8 +60,8 @@ class ReflectionSettings:
     # gets a brick of 27 nodes at half the spacing (volume.py, step 3).
     volume_refine_tolerance: float = 0.05
     # ... the worst cells first, while the volume's gathers (grid nodes, cell centres,
-    # 18 per brick; ~5 ms each on one core) stay within this budget: nlos_env4 (1820
-    # nodes, 1440 cells, 817 cells over the tolerance) gets 485 bricks, los_hall 255.
+    # 18 per brick; ~5 ms each on one core) stay within this budget: nlos_env4 (1911
+    # nodes, 1440 cells) gets 485 bricks, los_hall (3844 nodes) 303.
     max_volume_gathers: int = 12000
     # Receiver normals per node: a side x side octahedral grid (octahedral.py), odd so
     # that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
