@@ -48,7 +48,7 @@ class ReflectionSettings:
     volume_spacing_m: float = 0.5
     # ... coarser where the scene's box would need more nodes than this: each node
     # costs a gather of volume_rays rays (~5 ms on one core). los_hall (30 x 30 x 3 m)
-    # then gets 0.9 m.
+    # then gets 0.99 m.
     max_volume_nodes: int = 4000
     # Rays per volume node (spread evenly over the sphere), gathered once for all of
     # the node's receiver normals.
