@@ -26,7 +26,7 @@ class ReflectionSettings:
     patch_size_m: float = 1.0
     # ... unless the scene would then have more base patches than this: the transfer
     # matrix is P^2 float32 (5000 patches: 100 MB) and its visibility P^2 / 2 rays.
-    # los_hall (2160 m^2) then gets 0.93 m patches.
+    # los_hall (2160 m^2) then gets 1.65 m patches.
     max_base_patches: int = 5000
     # Patches near an emitter: longest edge <= this x distance to the emitter. Only the
     # patches' own direct light (a 16-point rule) feeds bounces 2 and on; 1.0 was
