@@ -26,7 +26,7 @@ NORMAL_MODES = ("down", "side")
 
 
 # How point_irradiance gathers the reflections: the irradiance volume the landing
-# simulation reads at every step, or the brute-force gather over every patch.
+# simulation reads at every step, or the brute-force ray gather from the receiver.
 REFLECTION_METHODS = ("fast", "reference")
 DIRECT_ONLY = "direct_only"  # the "method" of a query without reflections (bounces 0)
 
