@@ -122,9 +122,8 @@ class ReflectionModel:
         patches: the Patches.
         incident_w_m2: (n_emitters, K, P) W/m^2 at nominal emitter power, incident on
             the patches after 0 .. K-1 reflections (order 0 is the direct light).
-        exitance_w_m2: (n_emitters, K, P) W/m^2, reflectance x incident_w_m2: what
-            lights bounce order 1 .. K at a receiver.
-        volume: the reflection_volume.IrradianceVolume of the fast path.
+        light: the gather.SurfaceLight the reference gather reads.
+        volume: the volume.IrradianceVolume of the fast path.
         build_seconds: s, how long the precomputation took when it was computed.
         from_cache: whether this instance was read from the disk cache.
         cache_key: the SHA-256 hex digest the cache file is named by.
@@ -137,7 +136,6 @@ class ReflectionModel:
         self.settings = settings
         self.patches = patches
         self.incident_w_m2 = np.asarray(incident, float)
-        self.exitance_w_m2 = self.incident_w_m2 * patches.reflectance[None, None, :]
         self.volume = volume
         self.light = SurfaceLight(geometry, emitters, patches, self.incident_w_m2)
         self.build_seconds = float(build_seconds)
