@@ -55,20 +55,23 @@ RECEIVERS = [(case, r.name) for case in CASES for r in REFERENCES[case].receiver
 # Where the fast path is known to miss the tolerance (docs/light.md; issue 11 left open),
 # measured against Mitsuba as first bounce / bounces 1-3. Strict: a fix shows up.
 # - Beside an edge (0.12-0.15 m from a door jamb, the corridor's corner, the box's back
-#   face, under the ball): the receiver's volume cell holds geometry, and nodes across
-#   the edge that it sees, in light it does not get, enter the interpolation.
-# - Looking down in the open: the floor's first bounce bends faster than the 0.5 m
-#   nodes and 13 x 13 normals resolve.
+#   face): the receiver's volume cell holds geometry, and nodes across the edge that
+#   it sees, in light it does not get, enter the interpolation.
+# - Looking down at the floor lit around the source: that bright spot is compact, and
+#   the volume puts its light in a direction bin (0.2 rad wide) whose mean direction
+#   is not the spot's (+5 % at the node itself in the door case), and the nodes around
+#   the receiver see the spot differently (-16 % to +182 % there).
 BESIDE_AN_EDGE, LOOKING_DOWN = "beside an edge", "looking down at the lit floor"
 FAST_PATH_KNOWN_MISSES = {
-    ("door", "beside_door_jamb"): ("+117 % / +84 %", BESIDE_AN_EDGE),
-    ("corridor", "beside_corner_edge"): ("+150 % / +68 %", BESIDE_AN_EDGE),
-    ("corridor", "near_south_wall_by_corner"): ("+70 % / +3.8 %", BESIDE_AN_EDGE),
-    ("box_on_floor", "near_box_back_face"): ("+173 % / +25 %", BESIDE_AN_EDGE),
-    ("mesh_obstacle", "under_ball_facing_it"): ("+10 % / +5.8 %", BESIDE_AN_EDGE),
-    ("box_on_floor", "open_down"): ("+4.5 % / +1.6 %", LOOKING_DOWN),
-    ("door", "open_room_a_down"): ("+6.5 % / +0.9 %", LOOKING_DOWN),
-    ("mesh_obstacle", "open_down"): ("+4.4 % / +1.7 %", LOOKING_DOWN),
+    ("door", "beside_door_jamb"): ("+12 % / +6.9 %", BESIDE_AN_EDGE),
+    ("corridor", "beside_corner_edge"): ("+42 % / +17 %", BESIDE_AN_EDGE),
+    ("corridor", "near_south_wall_by_corner"): ("+20 % / -0.5 %", BESIDE_AN_EDGE),
+    ("box_on_floor", "near_box_back_face"): ("+45 % / +7.2 %", BESIDE_AN_EDGE),
+    ("mesh_obstacle", "under_ball_facing_it"): ("+5.2 % / +3.3 %", BESIDE_AN_EDGE),
+    ("box_on_floor", "open_down"): ("+7.3 % / +2.2 %", LOOKING_DOWN),
+    ("door", "open_room_a_down"): ("+12 % / +1.2 %", LOOKING_DOWN),
+    ("mesh_obstacle", "open_down"): ("+6.8 % / +2.2 %", LOOKING_DOWN),
+    ("mesh_obstacle", "above_ball_down"): ("+3.3 % / +0.2 %", LOOKING_DOWN),
 }
 
 

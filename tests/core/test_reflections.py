@@ -12,11 +12,12 @@ import pytest
 import trimesh
 
 from aira_drake.scene import schema as sc
-from aira_drake.light.reflections.gather import SurfaceLight, gather
+from aira_drake.light.reflections.gather import (SurfaceLight, gather, sphere_directions,
+                                                 sphere_gather)
 from aira_drake.light.reflections.kernels import point_to_triangle_form_factor
 from aira_drake.light.reflections.model import ReflectionModel
-from aira_drake.light.reflections.octahedral import (octahedral_decode, octahedral_encode,
-                                                     octahedral_normals, octahedral_weights)
+from aira_drake.light.reflections.octahedral import (direction_bins, octahedral_decode,
+                                                     octahedral_encode)
 from aira_drake.light.reflections.patches import (Patches, make_patches,
                                                   optical_geometry_from_mesh,
                                                   subdivide_triangles)
@@ -359,12 +360,12 @@ def test_fast_path_matches_the_reference(divided_room):
                                rtol=0.03)
 
 
-def test_other_responses_and_fov_use_the_reference(divided_room):
+def test_a_narrow_fov_uses_the_reference(divided_room):
+    # a FOV edge is sharper than a direction bin: the fast path hands it back
     geometry, sources, model = divided_room
     p, n = np.array([[-1.5, 1.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
-    for kwargs in (dict(fov_deg=45.0), dict(angular_response=lambda c: c**2)):
-        np.testing.assert_array_equal(model.reflected_irradiance(p, n, **kwargs),
-                                      model.reflected_irradiance_reference(p, n, **kwargs))
+    np.testing.assert_array_equal(model.reflected_irradiance(p, n, fov_deg=45.0),
+                                  model.reflected_irradiance_reference(p, n, fov_deg=45.0))
     # a cosine response passed explicitly: the sub-triangle path equals the exact kernel
     np.testing.assert_allclose(
         model.reflected_irradiance_reference(p, n, angular_response=lambda c: c),
@@ -445,22 +446,86 @@ def test_emitter_power_scale_is_linear(divided_room):
 # ----------------------------------------------------------------------------------
 
 
-def test_octahedral_map_round_trip_and_axes():
+def test_octahedral_map_round_trip_and_direction_bins():
     rng = np.random.default_rng(0)
     n = rng.normal(size=(500, 3))
     n /= np.linalg.norm(n, axis=1)[:, None]
     np.testing.assert_allclose(octahedral_decode(octahedral_encode(n)), n,
                                atol=1e-12)
-    samples = octahedral_normals(9)
-    for axis in np.vstack([np.eye(3), -np.eye(3)]):
-        idx, w = octahedral_weights(axis[None], 9)
-        np.testing.assert_allclose(samples[idx[0]].T @ w[0], axis, atol=1e-12)
+    # every bin of the default map gets rays; the bins' solid angles (counted with
+    # many rays) differ by no more than the octahedral map's factor of 4
+    settings = ReflectionSettings()
+    side = settings.volume_direction_side
+    count = np.bincount(direction_bins(side, sphere_directions(settings.volume_rays)),
+                        minlength=side * side)
+    assert count.min() > 0
+    dense = np.bincount(direction_bins(side, sphere_directions(1 << 18)),
+                        minlength=side * side)
+    assert dense.max() / dense.min() < 4.5
+    # a direction falls in the bin whose cell holds its octahedral coordinates
+    uv = octahedral_encode(n)
+    cell = direction_bins(4, n)
+    np.testing.assert_array_equal(cell // 4, np.floor((uv[:, 0] + 1.0) * 2.0).clip(0, 3))
+
+
+def test_binned_gather_gives_any_normal_and_response(divided_room):
+    # The node's light per direction bin, weighed by a receiver's response to each
+    # bin's direction, reproduces the reference gather at that normal (the bins'
+    # width is the only approximation beyond the node quadrature).
+    geometry, _, model = divided_room
+    vol = model.volume
+    p = np.array([[-1.2, 0.4, 1.1]])
+    bins = sphere_gather(model.light, p, model.settings.volume_rays,
+                         model.settings.volume_direction_side).sum(axis=1)[0]
+    rng = np.random.default_rng(4)
+    n = rng.normal(size=(12, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    ref = model.reflected_irradiance_reference(np.repeat(p, 12, 0), n).sum(0)
+    binned = (bins * np.maximum(n @ vol.directions.T, 0.0)).sum(axis=1)
+    np.testing.assert_allclose(binned, ref, rtol=0.03)
+    # a non-cosine response: cos^2 (a narrower lobe) read from the same bins
+    def cos2(c):
+        return c * c
+    ref2 = model.reflected_irradiance_reference(np.repeat(p, 12, 0), n,
+                                                angular_response=cos2).sum(0)
+    fast2 = model.reflected_irradiance(np.repeat(p, 12, 0), n,
+                                       angular_response=cos2).sum(0)
+    np.testing.assert_allclose(fast2, ref2, rtol=0.05)
+    assert np.all(fast2 < model.reflected_irradiance(np.repeat(p, 12, 0), n).sum(0))
+
+
+def test_bright_patches_as_point_sources_agree_with_many_rays():
+    # The nodes add the first bounce of the patches near an emitter (a bulb 10 cm over
+    # the floor lights a small, bright spot) as point sources, each in the bin of its
+    # direction, instead of by ray hits: with 2048 rays that must agree with 32 times
+    # as many rays that read those patches as well.
+    from aira_drake.light.emitters import emitters_from_scene
+    from aira_drake.light.reflections.volume import _explicit_patches
+
+    scene = dataclasses.replace(divided_room_scene(), emitters=[sc.Emitter(
+        name="bulb", position=[-1.0, -0.5, 0.1], direction=[0, 0, 1], radiant_power_w=1.0,
+        pattern=sc.Lambertian(order=1.0))])
+    geometry = SceneGeometry.from_scene(scene, room_cell_m=0.5)
+    settings = ReflectionSettings(bounces=1, volume_spacing_m=2.0, max_volume_gathers=1)
+    model = ReflectionModel.build(geometry, emitters_from_scene(scene), settings)
+    explicit = _explicit_patches(model.light, settings)
+    assert 0 < explicit.sum() < len(explicit)
+    side = settings.volume_direction_side
+    p = np.array([[1.9, 1.6, 1.6], [-2.2, 1.7, 0.6], [2.0, -1.5, 2.2]])
+    with_points = sphere_gather(model.light, p, 2048, side, explicit)[:, 0]
+    many_rays = sphere_gather(model.light, p, 65536, side)[:, 0]
+    # each receiver facing roughly towards the bulb's spot on the floor
+    normals = np.array([-1.0, -0.5, 0.0]) - p
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    cosines = np.maximum(normals @ model.volume.directions.T, 0.0)  # (3, bins)
+    np.testing.assert_allclose((with_points * cosines).sum(1),
+                               (many_rays * cosines).sum(1), rtol=0.03)
 
 
 def test_bricks_refine_where_the_field_bends(divided_room):
     geometry, _, model = divided_room
     vol = model.volume
-    assert 0 < vol.n_bricks < len(vol.clear)
+    assert 0 < (vol.cell_brick >= 0).sum() < len(vol.clear)  # not every cell
     # a brick's centre node is the cell centre's own gather: the query there returns it
     cell = int(np.flatnonzero(vol.cell_brick >= 0)[0])
     row = int(np.prod(vol.dims)) + 27 * int(vol.cell_brick[cell]) + 13
@@ -468,6 +533,16 @@ def test_bricks_refine_where_the_field_bends(divided_room):
     np.testing.assert_allclose(vol.positions[row], vol.origin + (ijk + 0.5) * vol.step)
     flat, w, _ = vol._stencil(vol.positions[row][None])
     assert row in flat[0] and w[0, list(flat[0]).index(row)] == pytest.approx(1.0)
+    # ... and bricks in the sub-cells of bricks where the field still bends: the
+    # query descends to the deepest one (its centre node, weight 1)
+    parent, sub = (int(i[0]) for i in np.nonzero(vol.brick_child >= 0))
+    child = int(vol.brick_child[parent, sub])
+    row = int(np.prod(vol.dims)) + 27 * child + 13
+    flat, w, _ = vol._stencil(vol.positions[row][None])
+    assert row in flat[0] and w[0, list(flat[0]).index(row)] == pytest.approx(1.0)
+    np.testing.assert_allclose(
+        np.linalg.norm(vol.positions[row] - vol.positions[row - 13]),
+        0.25 * np.linalg.norm(vol.step), rtol=1e-9)
 
 
 def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
@@ -476,16 +551,14 @@ def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
     # receivers that need the visibility checks.
     geometry, _, model = divided_room
     vol = model.volume
-    side = ReflectionSettings().volume_normal_side
     rng = np.random.default_rng(11)
     answered = 0
     for _ in range(60):  # a drone's rig: 3 receivers within 4 cm of a random point
         p = rng.uniform(vol.lo + 0.1, vol.hi - 0.1, 3) + rng.uniform(-0.04, 0.04, (3, 3))
         n = rng.normal(size=(3, 3))
         n /= np.linalg.norm(n, axis=1)[:, None]
-        few = vol._irradiance_few(p, n, side)
+        few = vol._irradiance_few(p, n)
         flat, w, check = vol._stencil(p)
-        sidx, sw = octahedral_weights(n, side)
         if few is None:
             assert check.any() or not (w * vol.valid[flat]).sum(axis=1).all()
             continue
@@ -494,10 +567,11 @@ def test_the_few_receiver_query_equals_the_vectorised_one(divided_room):
         full, fallback = vol.irradiance(geometry, p + 0.0, n)  # the array path below
         w = w * vol.valid[flat]
         w /= w.sum(axis=1)[:, None]
-        vals = vol.probes[flat[:, :, None], :, sidx[:, None, :]]
-        expected = np.einsum("nc,ns,ncsk->kn", w, sw, vals)
-        np.testing.assert_allclose(few, expected, rtol=1e-6, atol=0.0)
-        np.testing.assert_allclose(full, expected, rtol=1e-6, atol=0.0)
+        light = np.einsum("nc,nckb->nkb", w, vol.probes[flat])
+        expected = np.einsum("nkb,nb->kn", light, np.maximum(n @ vol.directions.T, 0.0))
+        # the query runs in float32, like the probes
+        np.testing.assert_allclose(few, expected, rtol=1e-5, atol=0.0)
+        np.testing.assert_allclose(full, expected, rtol=1e-5, atol=0.0)
         assert not fallback.any()
     assert answered >= 10
 
@@ -579,7 +653,7 @@ def test_settings_are_validated():
     with pytest.raises(ValueError):
         ReflectionSettings(patch_size_m=0.0)
     with pytest.raises(ValueError):
-        ReflectionSettings(volume_normal_side=8)
+        ReflectionSettings(volume_direction_side=1)
 
 
 def test_no_bounces_gives_an_empty_result(divided_room):

@@ -7,7 +7,7 @@
 - ``kernels``: the exact point-to-triangle form factor;
 - ``radiosity``: direct light on the patches, the transfer matrix, the bounce solve;
 - ``gather``: rays from a receiver reading the surface radiance where they land;
-- ``octahedral``: the map of receiver normals of the irradiance volume;
+- ``octahedral``: the map of directions whose cells are the irradiance volume's bins;
 - ``volume``: the irradiance volume, its build and its fast interpolation;
 - ``model``: ReflectionModel, which builds and caches all of it and answers queries.
 

@@ -22,8 +22,8 @@ exactly as far as each ray can see. The integral is a low-discrepancy quadrature
 - :func:`gather` (the reference): M cosine-distributed directions about n (Malley's
   method on a sunflower disk), weight pi / M x r(c) / c each;
 - :func:`sphere_gather` (the irradiance volume's nodes): M directions spread evenly
-  over the sphere (a spherical Fibonacci set), weight 4 pi / M, projected onto any
-  number of receiver normals at once.
+  over the sphere (a spherical Fibonacci set), weight 4 pi / M, summed per direction
+  bin so that any receiver normal and angular response can be evaluated later.
 
 Frames: world W, z up; lengths m, irradiance W/m^2, radiance W/(m^2 sr).
 """
@@ -36,6 +36,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from aira_drake.light.direct import direct_irradiance
+from aira_drake.light.reflections.octahedral import direction_bins
 from aira_drake.light.reflections.patches import Patches
 from aira_drake.scene.geometry import SURFACE_EPSILON_M, SceneGeometry
 
@@ -95,10 +96,14 @@ class SurfaceLight:
         self.bounces = self.incident_w_m2.shape[1]
         self._face_normal = np.asarray(geometry.mesh.face_normals, float).reshape(-1, 3)
 
-    def radiance(self, origins_W, directions_W) -> np.ndarray:
+    def radiance(self, origins_W, directions_W, explicit=None) -> np.ndarray:
         """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray (unit
         directions) towards its origin, bounce order 1 .. K; 0 where a ray escapes or
-        meets a surface's back."""
+        meets a surface's back.
+
+        explicit: (P,) bool, patches whose first bounce the caller adds itself
+        (:func:`explicit_first_bounce`) wherever they are far from the ray's origin
+        (:data:`EXPLICIT_DISTANCE` radii); the rays read 0 there for order 1."""
         o = np.asarray(origins_W, float).reshape(-1, 3)
         d = np.asarray(directions_W, float).reshape(-1, 3)
         E, K = len(self.emitters), self.bounces
@@ -113,15 +118,63 @@ class SurfaceLight:
         face, normal = tri[front], normal[front]
         point = o[front] + d[front] * dist[front, None]
         rho_pi = self.geometry.reflectance[face] / math.pi
-        for e, emitter in enumerate(self.emitters):
-            out[e, 0, front] = rho_pi * direct_irradiance(self.geometry, [emitter], point,
-                                                          normal)
-        if K > 1:
+        first = np.ones(len(front))
+        if K > 1 or explicit is not None:
             patch = self.patches.tree.locate(face, point, (u[front], v[front]))
             on = patch >= 0
+            if explicit is not None:  # the same test as explicit_first_bounce's
+                safe = np.where(on, patch, 0)
+                gap = self.patches.centroid[safe] - o[front]
+                first[on & explicit[safe] & ((gap * gap).sum(-1) > (
+                    EXPLICIT_DISTANCE * self.patches.radius[safe]) ** 2)] = 0.0
+        for e, emitter in enumerate(self.emitters):
+            out[e, 0, front] = first * rho_pi * direct_irradiance(
+                self.geometry, [emitter], point, normal)
+        if K > 1:
             out[:, 1:, front[on]] = (rho_pi[on]
                                      * self.incident_w_m2[:, 1:K, patch[on]])
         return out
+
+    def explicit_first_bounce(self, points_W, explicit) -> tuple[np.ndarray, np.ndarray]:
+        """The first bounce from the patches ``explicit`` (indices) at points_W (N, 3),
+        for those at least EXPLICIT_DISTANCE radii away: ((E, N, H) W/m^2, each
+        patch's radiance rho E^(0) / pi times the solid angle it subtends (exact,
+        Van Oosterom and Strackee 1983), 0 where its centroid is hidden or it is turned
+        away; (N, H, 3) unit directions towards the patches' centroids)."""
+        p = np.asarray(points_W, float).reshape(-1, 3)
+        c = self.patches.centroid[explicit]  # (H, 3)
+        v = c[None] - p[:, None]  # (N, H, 3)
+        d = np.sqrt((v * v).sum(-1))
+        u = v / d[..., None]
+        cos_beta = -(u * self.patches.normal[explicit][None]).sum(-1)
+        far = (cos_beta > 0.0) & (d > EXPLICIT_DISTANCE * self.patches.radius[explicit])
+        seen = np.zeros(far.shape, bool)
+        i, h = np.nonzero(far)
+        seen[i, h] = ~self.geometry.occluded(p[i], c[h])
+        omega = np.zeros(far.shape)
+        omega[i, h] = _triangle_solid_angle(
+            self.patches.vertices[explicit][h] - p[i][:, None, :])
+        radiance = (self.patches.reflectance[explicit] / math.pi
+                    * self.incident_w_m2[:, 0, explicit])  # (E, H)
+        return radiance[:, None, :] * np.where(seen, omega, 0.0)[None], u
+
+
+def _triangle_solid_angle(r: np.ndarray) -> np.ndarray:
+    """(M,) sr subtended by triangles whose vertices are r (M, 3, 3), relative to the
+    viewpoint (Van Oosterom and Strackee's formula)."""
+    a, b, c = r[:, 0], r[:, 1], r[:, 2]
+    la, lb, lc = (np.sqrt((x * x).sum(-1)) for x in (a, b, c))
+    triple = np.abs((a * np.cross(b, c)).sum(-1))
+    denom = (la * lb * lc + (a * b).sum(-1) * lc + (a * c).sum(-1) * lb
+             + (b * c).sum(-1) * la)
+    return 2.0 * np.arctan2(triple, denom)
+
+
+# A patch whose first bounce is added explicitly (SurfaceLight.explicit_first_bounce)
+# goes into the direction bin of its centroid from this many patch radii away: it then
+# spans at most 28 deg, about two bins, and a cosine receiver's response varies over it
+# by less than 2 % about the centroid's (the solid angle itself is exact).
+EXPLICIT_DISTANCE = 4.0
 
 
 def gather(light: SurfaceLight, points_W, normals_W, n_rays: int, *,
@@ -154,23 +207,41 @@ def gather(light: SurfaceLight, points_W, normals_W, n_rays: int, *,
     return out
 
 
-def sphere_gather(light: SurfaceLight, points_W, normals: np.ndarray, n_rays: int
-                  ) -> np.ndarray:
-    """(N, E K, S) float32 W/m^2: the irradiance of ideal cosine receivers at each
-    point, for every one of the S unit normals (S, 3), bounce orders 1 .. K, from one
-    set of n_rays directions spread over the sphere."""
+def sphere_gather(light: SurfaceLight, points_W, n_rays: int, side: int,
+                  explicit: np.ndarray | None = None) -> np.ndarray:
+    """(N, E K, side^2) float32 W/m^2: the light arriving at each point, bounce orders
+    1 .. K, from n_rays directions spread over the sphere, summed per direction bin
+    of the side x side octahedral map (:func:`.octahedral.direction_bins`). Bin b
+    holds the sum over its rays of L x 4 pi / n_rays, so a receiver with angular
+    response r gets sum_b value_b r(n . d_b), d_b the bin's direction.
+
+    explicit: (P,) bool, patches whose first bounce is added as point sources
+    (:meth:`SurfaceLight.explicit_first_bounce`) where they are far enough, in the
+    bin of their own direction, instead of by the rays. For small bright patches (the
+    floor beside a bulb): 2048 rays hit a spot 7 m away too rarely to weigh it
+    (nlos_env4: 18 % off)."""
     p = np.asarray(points_W, float).reshape(-1, 3)
     E, K = len(light.emitters), light.bounces
+    n_bins = side * side
     dirs = sphere_directions(n_rays)
-    # (M, S): each ray's cosine weight for each receiver normal, x its solid angle
-    project = (np.maximum(dirs @ np.asarray(normals, float).T, 0.0)
-               * (4.0 * math.pi / n_rays))
-    out = np.zeros((len(p), E * K, len(normals)), np.float32)
+    # (M, B) one-hot x each ray's solid angle: the binning as one BLAS product
+    project = np.zeros((n_rays, n_bins))
+    project[np.arange(n_rays), direction_bins(side, dirs)] = 4.0 * math.pi / n_rays
+    hot = None if explicit is None or K == 0 else np.flatnonzero(explicit)
+    out = np.zeros((len(p), E * K, n_bins), np.float32)
     per_batch = max(1, _RAY_BATCH // n_rays)
     for s in range(0, len(p), per_batch):
         idx = np.arange(s, min(len(p), s + per_batch))
-        L = light.radiance(np.repeat(p[idx], n_rays, axis=0), np.tile(dirs, (len(idx), 1)))
-        # one (EK B, M) x (M, S) product: a contiguous 2-D matmul runs in BLAS
+        L = light.radiance(np.repeat(p[idx], n_rays, axis=0), np.tile(dirs, (len(idx), 1)),
+                           explicit if hot is not None and len(hot) else None)
+        # one (EK B, M) x (M, bins) product: a contiguous 2-D matmul runs in BLAS
         out[idx] = (L.reshape(E * K * len(idx), n_rays) @ project).reshape(
             E * K, len(idx), -1).transpose(1, 0, 2)
+        if hot is not None and len(hot):
+            value, u = light.explicit_first_bounce(p[idx], hot)  # (E, B, H), (B, H, 3)
+            b = direction_bins(side, u.reshape(-1, 3)).reshape(len(idx), -1)
+            flat = (np.arange(len(idx))[:, None] * n_bins + b).ravel()
+            for e in range(E):
+                out[idx, e * K] += np.bincount(flat, value[e].ravel(), len(idx) * n_bins
+                                               ).reshape(len(idx), n_bins)
     return out

@@ -235,9 +235,10 @@ class ReflectionModel:
                              emitter_power_scale=None) -> np.ndarray:
         """(K, N) W/m^2, reflected irradiance per bounce order 1..K (fast path).
 
-        Interpolated from the irradiance volume (reflection_volume) for the ideal
-        cosine receiver with FOV >= 90 deg; other responses, receivers outside the
-        volume and receivers that see none of its valid nodes get the reference gather.
+        Interpolated from the irradiance volume (volume.py) for receivers with a FOV
+        of at least 90 deg and any angular response; a narrower FOV, receivers outside
+        the volume and receivers that see none of its valid nodes get the reference
+        gather.
         Args as in transport.direct_irradiance.
         """
         p = np.asarray(points_W, float).reshape(-1, 3)
@@ -245,9 +246,9 @@ class ReflectionModel:
         E, K = len(self.emitters), self.settings.bounces
         if self._empty(len(p)):
             return np.zeros((K, len(p)))
-        if angular_response is None and fov_deg >= 90.0:
-            flat, fallback = self.volume.irradiance(self.geometry, p, n)
-        else:  # the volume holds the cosine receiver only
+        if fov_deg >= 90.0:
+            flat, fallback = self.volume.irradiance(self.geometry, p, n, angular_response)
+        else:  # a bin is too wide for a FOV's edge
             flat, fallback = np.zeros((E * K, len(p))), np.ones(len(p), bool)
         per_emitter = flat.reshape(E, K, len(p))
         if fallback.any():
@@ -261,15 +262,11 @@ class ReflectionModel:
         """(N,) W/m^2, reflected_irradiance summed over the bounce orders.
 
         A simulation step's few photodiodes in clear cells are answered straight from
-        the irradiance volume's stencil (the octahedral map needs only the normals'
-        directions), without the per-order arrays."""
+        the irradiance volume's stencil, without the per-order arrays."""
         p = np.asarray(points_W, float).reshape(-1, 3)
-        if (angular_response is None and fov_deg >= 90.0 and not self._empty(len(p))
+        if (fov_deg >= 90.0 and not self._empty(len(p))
                 and len(p) <= self.volume.FEW_RECEIVERS):
-            volume = self.volume
-            side = int(round(math.sqrt(volume.probes.shape[-1])))
-            flat = volume._irradiance_few(p, np.asarray(normals_W, float).reshape(-1, 3),
-                                          side)
+            flat = self.volume._irradiance_few(p, _unit(normals_W), angular_response)
             if flat is not None:  # (E K, N), emitter-major
                 K = self.settings.bounces
                 scale = (np.ones(len(self.emitters)) if emitter_power_scale is None

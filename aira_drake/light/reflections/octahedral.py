@@ -1,7 +1,7 @@
-"""Octahedral map of receiver normals (Engelhardt and Dachsbacher 2008).
+"""Octahedral map of directions (Engelhardt and Dachsbacher 2008).
 
-The irradiance volume stores each node's probes at side x side normals on this map and
-interpolates bilinearly between the 4 around a query's normal.
+The irradiance volume bins each node's gather rays by their direction into the
+side x side cells of this map (their solid angles differ by up to a factor 4).
 """
 
 from __future__ import annotations
@@ -30,35 +30,9 @@ def octahedral_decode(uv: np.ndarray) -> np.ndarray:
     return d / np.sqrt((d * d).sum(-1, keepdims=True))
 
 
-def octahedral_normals(side: int) -> np.ndarray:
-    """(side^2, 3) the sample normals, row-major over (u, v) in linspace(-1, 1, side)."""
-    g = np.linspace(-1.0, 1.0, side)
-    U, V = np.meshgrid(g, g, indexing="ij")
-    return octahedral_decode(np.stack([U.ravel(), V.ravel()], axis=1))
-
-
-def octahedral_weights(n: np.ndarray, side: int):
-    """((N, 4) sample indices, (N, 4) bilinear weights) of unit normals n (N, 3)."""
-    g = (octahedral_encode(n) + 1.0) * (0.5 * (side - 1))
-    j0 = np.clip(g.astype(np.int64), 0, side - 2)  # g >= 0: truncation is floor
-    f = np.clip(g - j0, 0.0, 1.0)
-    idx = (j0[:, 0] * side + j0[:, 1])[:, None] + np.array([0, 1, side, side + 1])
-    wu = np.stack([1.0 - f[:, 0], f[:, 0]], axis=1)
-    wv = np.stack([1.0 - f[:, 1], f[:, 1]], axis=1)
-    return idx, (wu[:, :, None] * wv[:, None, :]).reshape(-1, 4)
-
-
-def octahedral_stencil(normal, side: int) -> tuple[list, list]:
-    """octahedral_weights for one unit normal (a Python sequence), with the math module:
-    the 4 sample indices on the side x side map and their bilinear weights."""
-    s_ = abs(normal[0]) + abs(normal[1]) + abs(normal[2])
-    x, y, z = normal[0] / s_, normal[1] / s_, normal[2] / s_
-    if z < 0.0:
-        x, y = ((1.0 - abs(y)) * (1.0 if x >= 0.0 else -1.0),
-                (1.0 - abs(x)) * (1.0 if y >= 0.0 else -1.0))
-    gu, gv = (x + 1.0) * 0.5 * (side - 1), (y + 1.0) * 0.5 * (side - 1)
-    ju, jv = min(max(int(gu), 0), side - 2), min(max(int(gv), 0), side - 2)
-    fu, fv = min(max(gu - ju, 0.0), 1.0), min(max(gv - jv, 0.0), 1.0)
-    b0 = ju * side + jv
-    return ([b0, b0 + 1, b0 + side, b0 + side + 1],
-            [(1 - fu) * (1 - fv), (1 - fu) * fv, fu * (1 - fv), fu * fv])
+def direction_bins(side: int, directions: np.ndarray) -> np.ndarray:
+    """(M,) int: the cell of a side x side grid over the octahedral square that each
+    unit direction (M, 3) falls in, row-major over (u, v)."""
+    cell = np.floor((octahedral_encode(directions) + 1.0) * (0.5 * side)).astype(np.int64)
+    cell = np.clip(cell, 0, side - 1)
+    return cell[:, 0] * side + cell[:, 1]

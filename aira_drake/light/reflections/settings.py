@@ -10,8 +10,9 @@ import dataclasses
 
 # The transport's version: bump when the method changes what it computes. It keys the
 # model's disk cache (model.py) and the sweeps' episode keys (evaluation.sweep_spec), so
-# neither reuses results of an older transport. 2: the ray gather of 2026-12-17.
-TRANSPORT_VERSION = 2
+# neither reuses results of an older transport. 2: the ray gather of 2026-12-17;
+# 3: the volume's direction bins and explicit bright patches.
+TRANSPORT_VERSION = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,23 +60,30 @@ class ReflectionSettings:
     # A cell whose centre trilinear interpolation misses by more than this (relative)
     # gets a brick of 27 nodes at half the spacing (volume.py, step 3).
     volume_refine_tolerance: float = 0.05
+    # Levels of bricks: a brick's sub-cells whose centres still miss get bricks of their
+    # own (2: down to a quarter of the node spacing, 0.125 m in the NLOS rooms).
+    volume_refine_levels: int = 2
     # ... the worst cells first, while the volume's gathers (grid nodes, cell centres,
-    # 18 per brick; ~5 ms each on one core) stay within this budget: nlos_env4 (1911
-    # nodes, 1440 cells) gets 485 bricks, los_hall (3844 nodes) 303.
-    max_volume_gathers: int = 12000
-    # Receiver normals per node: a side x side octahedral grid (octahedral.py), odd so
-    # that +-x, +-y, +-z (down- and side-facing photodiodes) are samples; 13 x 13 =
-    # 169 normals ~0.13 rad apart halve the error of 9 x 9 (measured, los_hall).
-    volume_normal_side: int = 13
+    # 18 per brick plus 8 sub-cell centres above the last level; ~4 ms each on one
+    # core) stay within this budget. nlos_env4's largest error over 200 random
+    # receivers was 13 % at 12000 and 20000 gathers, 5 % at 30000 (docs/light.md); it
+    # then holds 33393 nodes, los_hall 28954.
+    max_volume_gathers: int = 30000
+    # Direction bins per node: a side x side grid of cells on the octahedral map
+    # (octahedral.py), each ray's light added to its cell. 16 x 16 = 256 bins of
+    # ~0.05 sr (8 of the 2048 rays each): in nlos_env2, at 300 random receivers, the
+    # binning alone misses the node's own gather by 0.75 % rms and 3.4 % at most
+    # (12 x 12: 1.5 % and 12 %; interpolating 13 x 13 sampled normals: 2.3 % and 15 %).
+    volume_direction_side: int = 16
 
     def __post_init__(self):
         if self.bounces < 0:
             raise ValueError(f"bounces must be >= 0, got {self.bounces}")
-        if self.volume_normal_side < 3 or self.volume_normal_side % 2 == 0:
-            raise ValueError("volume_normal_side must be odd and >= 3, got "
-                             f"{self.volume_normal_side}")
+        if self.volume_direction_side < 2:
+            raise ValueError("volume_direction_side must be >= 2, got "
+                             f"{self.volume_direction_side}")
         for name in ("max_base_patches", "gather_rays", "volume_rays", "max_volume_nodes",
-                     "max_volume_gathers"):
+                     "max_volume_gathers", "volume_refine_levels"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("patch_size_m", "emitter_refinement", "min_patch_m",

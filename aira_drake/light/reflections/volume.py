@@ -1,5 +1,5 @@
 """Fast path of the diffuse reflections: a precomputed irradiance volume (Greger et al.
-1998, "The Irradiance Volume") with an octahedral map of receiver normals.
+1998, "The Irradiance Volume") that stores each node's incoming light in direction bins.
 
 The landing simulation asks for the reflected irradiance of a few photodiodes at
 50 Hz; gathering from thousands of patches per query (the reference,
@@ -9,29 +9,40 @@ once per scene (cached with the model):
 1. Nodes: a regular grid over the optical mesh's bounding box, node spacing at most
    ``volume_spacing_m``, the outer nodes ``volume_margin_m`` inside the box's faces.
    Nodes inside a solid (a box, a mesh obstacle) are marked invalid.
-2. At every valid node, per emitter and bounce, the irradiance of an ideal cosine
-   receiver is stored for volume_normal_side^2 normals on an octahedral grid
-   (:mod:`.octahedral`; +-x, +-y, +-z among them), from one ray gather
-   (:func:`.gather.sphere_gather`, volume_rays rays over the sphere): each ray reads
-   the radiance where it lands, so the nodes see exactly what a receiver there would.
+2. At every valid node, per emitter and bounce, one ray gather
+   (:func:`.gather.sphere_gather`, volume_rays directions over the sphere) reads the
+   radiance where each ray lands, so a node sees exactly what a receiver there would.
+   The first bounce of the small, bright patches around an emitter (the floor beside
+   a bulb 5 cm above it) is added as point sources with their own visibility ray
+   instead: 2048 rays hit such a spot 7 m away too rarely (nlos_env4: 18 % off at a
+   node beyond the door; 1 % with the point sources).
+   The light is summed into volume_direction_side^2 direction bins (cells of the
+   octahedral map, :mod:`.octahedral`), each with its rays' mean direction d_b. A
+   receiver with normal n and angular response r then gets sum_b value_b r(n . d_b):
+   the clamped cosine is evaluated per bin, at any normal, and any response can be
+   applied. (Interpolating the irradiance between sampled normals instead smears its
+   kink where bright light arrives near the receiver's horizon: 15 % errors in
+   nlos_env2 with 169 normals, against 3 % with 256 bins.)
 3. Refinement: every cell (the box between 8 neighbouring nodes) is also gathered at
    its centre; where trilinear interpolation of its corners misses that value by more
-   than ``volume_refine_tolerance`` (relative, for any normal whose irradiance is at
-   least a tenth of the brightest there) the cell gets a brick of 3 x 3 x 3 nodes at
-   half the spacing. That is where the field bends: close to a wall a receiver faces,
-   where light arriving through a door at a grazing angle falls off steeply as the
-   wall hides it, and along the edges of the light through a door.
+   than ``volume_refine_tolerance`` (relative, for any of 64 test normals whose
+   irradiance is at least a tenth of the brightest there) the cell gets a brick of
+   3 x 3 x 3 nodes at half the spacing, and the brick's 8 sub-cells are tested the
+   same way for bricks of their own, down to ``volume_refine_levels`` levels; the
+   worst cells first within ``max_volume_gathers``. That is where the field bends:
+   close to a wall a receiver faces, where light arriving through a door at a grazing
+   angle falls off steeply as the wall hides it, and along the edges of the light
+   through a door.
 4. A query at p with normal n interpolates trilinearly between the 8 surrounding
-   nodes of its cell, or of its brick's sub-cell (invalid nodes, and nodes the
-   receiver cannot see, get weight 0), and bilinearly between the 4 surrounding
-   normals of the octahedral grid.
+   nodes of its cell, or of the deepest brick's sub-cell around p (invalid nodes, and
+   nodes the receiver cannot see, get weight 0), then weighs the bins by the
+   receiver's response.
 
 Errors against the reference gather are measured by scripts/fast_path_error.py
-(random receivers in free space, docs/light.md): the interpolation, then the normal
-interpolation (the clamped cosine has a kink at the horizon) and the nodes'
-quadrature. Other angular responses or a FOV below 90 deg are not represented: those
-queries, receivers outside the grid and receivers that see no valid node are handed
-back to the reference gather.
+(random receivers in free space, docs/light.md): the spatial interpolation, then the
+nodes' quadrature and binning. A FOV below 90 deg is not represented (a bin is 0.2
+rad wide): those queries, receivers outside the grid and receivers that see no valid
+node are handed back to the reference gather.
 """
 
 
@@ -42,9 +53,8 @@ import math
 
 import numpy as np
 
-from aira_drake.light.reflections.gather import sphere_gather
-from aira_drake.light.reflections.octahedral import (octahedral_normals, octahedral_stencil,
-                                                     octahedral_weights)
+from aira_drake.light.reflections.gather import sphere_directions, sphere_gather
+from aira_drake.light.reflections.octahedral import direction_bins
 from aira_drake.scene.geometry import SURFACE_EPSILON_M
 
 
@@ -56,7 +66,7 @@ _INSIDE_TEST_DIRS = np.array([[0.267, 0.535, 0.802], [-0.707, 0.408, -0.577],
 
 @dataclasses.dataclass
 class IrradianceVolume:
-    """Cosine-receiver irradiance at side^2 normals per node (module docstring).
+    """Light per direction bin at each node (module docstring).
 
     Rows of probes, valid and positions: the grid's nodes (flat index over dims), then
     27 per brick (brick b, local node (a, b, c) in {0, 1, 2}^3 at row
@@ -66,19 +76,22 @@ class IrradianceVolume:
     lo: np.ndarray  # (3,) m, grid box corner (the optical mesh's bounding box)
     hi: np.ndarray  # (3,) m, opposite corner
     dims: np.ndarray  # (3,) nodes per axis
-    probes: np.ndarray  # (rows, EK, side^2) float32 W/m^2 at nominal power
+    probes: np.ndarray  # (rows, EK, bins) float32 W/m^2 at nominal power, per bin
+    directions: np.ndarray  # (bins, 3) unit mean direction of each bin's rays
     valid: np.ndarray  # (rows,) bool, node not inside a solid
     positions: np.ndarray  # (rows, 3) m
     clear: np.ndarray  # (cells,) bool, no scene triangle's box meets the node cell
     cell_brick: np.ndarray  # (cells,) int, the cell's brick or -1
+    brick_child: np.ndarray  # (bricks, 8) int, each sub-cell's brick or -1
     margin: np.ndarray  # () m, the outer nodes' distance from the box's faces
 
-    _FIELDS = ("lo", "hi", "dims", "probes", "valid", "positions", "clear", "cell_brick",
-               "margin")
+    _FIELDS = ("lo", "hi", "dims", "probes", "directions", "valid", "positions", "clear",
+               "cell_brick", "brick_child", "margin")
     FEW_RECEIVERS = 8  # queries up to this size may use _irradiance_few
 
     def __post_init__(self):
         self._flags = None  # Python copies of valid, clear, cell_brick for scalar queries
+        self._directions_f32 = np.asarray(self.directions, np.float32)
         self._scalar_grid = ([int(d) for d in self.dims], [float(s) for s in self.step],
                              [float(v) for v in self.origin],
                              [int(o) for o in self._corner_offsets()],
@@ -99,7 +112,7 @@ class IrradianceVolume:
 
     @property
     def n_bricks(self) -> int:
-        return int((self.cell_brick >= 0).sum())
+        return len(self.brick_child)
 
     def node_positions(self) -> np.ndarray:
         """(n_grid, 3) m, the grid's nodes."""
@@ -119,7 +132,7 @@ class IrradianceVolume:
     def build(cls, geometry, light, settings) -> "IrradianceVolume":
         """Nodes, validity, probe values and bricks of a gather.SurfaceLight."""
         E, K = len(light.emitters), light.bounces
-        S = settings.volume_normal_side**2
+        directions = _direction_bins(settings)
         v = light.patches.vertices.reshape(-1, 3)
         lo, hi = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
         spacing = settings.volume_spacing_m
@@ -134,88 +147,133 @@ class IrradianceVolume:
                 break
             spacing *= 1.02 * (np.prod(dims) / settings.max_volume_nodes) ** (1.0 / 3.0)
         n_nodes, n_cells = int(np.prod(dims)), int(np.prod(np.maximum(dims - 1, 1)))
-        vol = cls(lo, hi, dims, np.zeros((n_nodes, E * K, S), np.float32),
-                  np.ones(n_nodes, bool), np.zeros((n_nodes, 3)), np.ones(n_cells, bool),
-                  np.full(n_cells, -1, np.int64), np.array(margin))
+        vol = cls(lo, hi, dims, np.zeros((n_nodes, E * K, len(directions)), np.float32),
+                  directions, np.ones(n_nodes, bool), np.zeros((n_nodes, 3)), np.ones(n_cells, bool),
+                  np.full(n_cells, -1, np.int64), np.zeros((0, 8), np.int64),
+                  np.array(margin))
         nodes = vol.node_positions()
         vol.positions = nodes
         vol.valid = ~_inside_solid(geometry, nodes)
         vol.clear = _clear_cells(geometry, vol)
         if len(light.patches) == 0 or E * K == 0:
             return vol
-        normals = octahedral_normals(settings.volume_normal_side)
+        explicit = _explicit_patches(light, settings)
+        gather = lambda points: sphere_gather(light, points, settings.volume_rays,
+                                              settings.volume_direction_side, explicit)
         idx = np.flatnonzero(vol.valid)
-        vol.probes[idx] = sphere_gather(light, nodes[idx], normals, settings.volume_rays)
+        vol.probes[idx] = gather(nodes[idx])
         if (dims >= 2).all():
-            vol._refine(geometry, light, normals, settings)
+            vol._refine(geometry, gather, settings)
         vol.__post_init__()
         return vol
 
-    def _refine(self, geometry, light, normals, settings) -> None:
+    def _refine(self, geometry, gather, settings) -> None:
         """Step 3 of the module docstring: bricks where the cells' centres disagree with
-        trilinear interpolation of their corners."""
+        trilinear interpolation of their corners, then bricks in the bricks' sub-cells
+        that still disagree, down to volume_refine_levels levels."""
         ncell = self.dims - 1
         ijk = np.stack(np.unravel_index(np.arange(int(np.prod(ncell))), tuple(ncell)), 1)
         base = (ijk[:, 0] * self.dims[1] + ijk[:, 1]) * self.dims[2] + ijk[:, 2]
-        corners = base[:, None] + self._corner_offsets()[None]  # (C, 8)
-        w = self.valid[corners].astype(float)
-        centre = self.origin + (ijk + 0.5) * self.step
-        todo = np.flatnonzero((w.sum(axis=1) > 0.0) & ~_inside_solid(geometry, centre))
-        if not len(todo):
-            return
-        exact = sphere_gather(light, centre[todo], normals, settings.volume_rays)
-        total = self.probes.sum(axis=1, dtype=float)  # (rows, S), all emitters, bounces
-        guess = (np.einsum("ck,cks->cs", w[todo], total[corners[todo]])
-                 / w[todo].sum(axis=1)[:, None])
-        seen = exact.sum(axis=1, dtype=float)
+        cells = _Cells(lo=self.origin + ijk * self.step, size=np.tile(self.step, (len(ijk), 1)),
+                       corners=base[:, None] + self._corner_offsets()[None],
+                       slot=np.arange(len(ijk)), level=np.ones(len(ijk), np.int64))
+        cosines = np.maximum(self.directions @ _TEST_NORMALS.T, 0.0)  # (bins, T)
+        cells, centre = self._test_centres(geometry, gather, cells)
+        budget = settings.max_volume_gathers - int(self.valid.sum()) - len(cells.slot)
+        while len(cells.slot):
+            worst = self._centre_miss(cells, centre, cosines)
+            # worst first, each brick costing its 18 new nodes and, above the last
+            # level, the 8 centres of its sub-cells
+            order = np.flatnonzero(worst > settings.volume_refine_tolerance)
+            order = order[np.argsort(-worst[order], kind="stable")]
+            cost = 18 + 8 * (cells.level[order] < settings.volume_refine_levels)
+            order = np.sort(order[np.cumsum(cost) <= budget])
+            if not len(order):
+                return
+            budget -= int((18 + 8 * (cells.level[order] < settings.volume_refine_levels)).sum())
+            first = self._add_bricks(geometry, gather, cells.take(order), centre[order])
+            deeper = np.flatnonzero(cells.level[order] < settings.volume_refine_levels)
+            cells = self._sub_cells(first + deeper, cells.level[order][deeper] + 1)
+            cells, centre = self._test_centres(geometry, gather, cells)  # paid above
+
+    def _test_centres(self, geometry, gather, cells):
+        """The cells with a valid corner and a centre in free space, and their centre
+        gathers (C, EK, bins)."""
+        centre = cells.lo + 0.5 * cells.size
+        keep = np.flatnonzero(self.valid[cells.corners].any(axis=1)
+                              & ~_inside_solid(geometry, centre))
+        cells = cells.take(keep)
+        return cells, gather(centre[keep])
+
+    def _centre_miss(self, cells, centre, cosines) -> np.ndarray:
+        """(C,) the largest relative miss of trilinear interpolation at the cells'
+        centres over the test normals (those at least _REFINE_FLOOR of the brightest)."""
+        w = self.valid[cells.corners].astype(float)
+        total = self.probes[cells.corners].sum(axis=2, dtype=float) @ cosines  # (C, 8, T)
+        guess = np.einsum("ck,ckt->ct", w, total) / w.sum(axis=1)[:, None]
+        seen = centre.sum(axis=1, dtype=float) @ cosines
         floor = _REFINE_FLOOR * seen.max(axis=1, keepdims=True)
         miss = np.abs(guess - seen) / np.maximum(seen, np.maximum(floor, 1e-300))
-        worst = miss.max(axis=1)
-        refine = np.flatnonzero(worst > settings.volume_refine_tolerance)
-        # the gather budget left after the grid and the centres: 18 new nodes per brick
-        budget = settings.max_volume_gathers - int(self.valid.sum()) - len(todo)
-        refine = refine[np.argsort(-worst[refine], kind="stable")][:max(budget // 18, 0)]
-        refine.sort()
-        cells, centre_probes = todo[refine], exact[refine]
-        if not len(cells):
-            return
-        # Brick nodes: node coordinates i + {0, 0.5, 1} on each axis of the cell.
-        local = np.stack(np.meshgrid(*[np.arange(3)] * 3, indexing="ij"), -1).reshape(-1, 3)
-        pos = self.origin + (ijk[cells][:, None, :] + 0.5 * local[None]) * self.step
-        is_corner = (local % 2 == 0).all(axis=1)  # the cell's own 8 nodes
+        return miss.max(axis=1) if miss.size else np.zeros(len(centre))
+
+    def _add_bricks(self, geometry, gather, cells, centre_probes) -> int:
+        """Bricks of 27 nodes at half the spacing in the cells; returns the first new
+        brick's index."""
+        first = len(self.brick_child)
+        local = _BRICK_LOCAL
+        pos = cells.lo[:, None, :] + 0.5 * local[None] * cells.size[:, None, :]
+        is_corner = (local % 2 == 0).all(axis=1)  # the cell's own 8 nodes, _CORNERS order
         is_centre = (local == 1).all(axis=1)
-        probes = np.zeros((len(cells), 27) + self.probes.shape[1:], np.float32)
-        valid = np.zeros((len(cells), 27), bool)
-        grid_row = (((ijk[cells][:, None, :] + local[None] // 2) * [
-            self.dims[1] * self.dims[2], self.dims[2], 1]).sum(-1))
-        probes[:, is_corner] = self.probes[grid_row[:, is_corner]]
-        valid[:, is_corner] = self.valid[grid_row[:, is_corner]]
+        probes = np.zeros((len(pos), 27) + self.probes.shape[1:], np.float32)
+        valid = np.zeros((len(pos), 27), bool)
+        probes[:, is_corner] = self.probes[cells.corners]
+        valid[:, is_corner] = self.valid[cells.corners]
         probes[:, is_centre] = centre_probes[:, None]
         valid[:, is_centre] = True
         new = ~(is_corner | is_centre)
         new_pos = pos[:, new].reshape(-1, 3)
         new_valid = ~_inside_solid(geometry, new_pos)
         new_probes = np.zeros((len(new_pos),) + self.probes.shape[1:], np.float32)
-        new_probes[new_valid] = sphere_gather(light, new_pos[new_valid], normals,
-                                              settings.volume_rays)
-        probes[:, new] = new_probes.reshape(len(cells), -1, *self.probes.shape[1:])
-        valid[:, new] = new_valid.reshape(len(cells), -1)
-        self.cell_brick[cells] = np.arange(len(cells))
+        new_probes[new_valid] = gather(new_pos[new_valid])
+        probes[:, new] = new_probes.reshape(len(pos), -1, *self.probes.shape[1:])
+        valid[:, new] = new_valid.reshape(len(pos), -1)
+        index = first + np.arange(len(pos))
+        grid = cells.slot >= 0
+        self.cell_brick[cells.slot[grid]] = index[grid]
+        parent = -1 - cells.slot[~grid]
+        self.brick_child[parent // 8, parent % 8] = index[~grid]
+        self.brick_child = np.concatenate([self.brick_child,
+                                           np.full((len(pos), 8), -1, np.int64)])
         self.probes = np.concatenate([self.probes, probes.reshape(-1, *self.probes.shape[1:])])
         self.valid = np.concatenate([self.valid, valid.ravel()])
         self.positions = np.concatenate([self.positions, pos.reshape(-1, 3)])
+        return first
+
+    def _sub_cells(self, bricks, level) -> "_Cells":
+        """The 8 sub-cells of each brick (their slot -1 - (8 brick + sub-cell))."""
+        n_grid = int(np.prod(self.dims))
+        rows = n_grid + 27 * np.asarray(bricks, np.int64)
+        lo = self.positions[rows]  # a brick's local node (0, 0, 0)
+        half = 0.5 * (self.positions[rows + 26] - lo)  # its sub-cells' size
+        sub = _CORNERS  # sub-cell j = local (jx, jy, jz): 4 jx + 2 jy + jz
+        corner_rows = rows[:, None, None] + ((sub[:, None, :] + _CORNERS[None]) * [9, 3, 1]
+                                             ).sum(-1)[None]  # (B, 8 sub, 8 corners)
+        return _Cells(lo=(lo[:, None, :] + sub[None] * half[:, None, :]).reshape(-1, 3),
+                      size=np.repeat(half, 8, axis=0),
+                      corners=corner_rows.reshape(-1, 8),
+                      slot=(-1 - (8 * np.asarray(bricks)[:, None] + np.arange(8))).ravel(),
+                      level=np.repeat(level, 8))
 
     # ------------------------------------------------------------------ query
-    def irradiance(self, geometry, p, n):
-        """((EK, N) W/m^2 for cosine receivers at p (N, 3) facing unit n (N, 3),
-        (N,) bool: receivers to hand back to the reference gather)."""
-        side = int(round(math.sqrt(self.probes.shape[-1])))
+    def irradiance(self, geometry, p, n, angular_response=None):
+        """((EK, N) W/m^2 for receivers at p (N, 3) facing unit n (N, 3), (N,) bool:
+        receivers to hand back to the reference gather). angular_response: cos psi
+        (K,) -> relative response (K,); default the ideal cosine receiver."""
         if len(p) <= _SCALAR_QUERY_MAX:
-            few = self._irradiance_few(p, n, side)
+            few = self._irradiance_few(p, n, angular_response)
             if few is not None:
                 return few, np.zeros(len(p), bool)
         flat, w, check = self._stencil(p)
-        sidx, sw = octahedral_weights(n, side)
         w *= self.valid[flat]
         fallback = np.zeros(len(p), bool)
         if check.any():  # outside the node box, or geometry near: outside / rays
@@ -229,8 +287,24 @@ class IrradianceVolume:
         total = w.sum(axis=1)
         fallback |= total <= 1e-9
         w /= np.where(total > 0.0, total, 1.0)[:, None]
-        vals = self.probes[flat[:, :, None], :, sidx[:, None, :]]  # (N, 8, 4, EK)
-        return np.einsum("nc,ns,ncsk->kn", w, sw, vals), fallback
+        return self._weigh(flat, w, n, angular_response), fallback
+
+    def _weigh(self, nodes, weights, n, angular_response):
+        """(EK, N): the interpolated bins (nodes, weights: (N, 8)) weighed by each
+        receiver's response to each bin's direction. In float32 like the probes (a
+        float64 operand would make numpy convert them first: 2.5x slower)."""
+        N, (EK, B) = len(nodes), self.probes.shape[1:]
+        w = np.asarray(weights, np.float32)[:, None, :]  # (N, 1, 8)
+        light = np.matmul(w, self.probes[nodes].reshape(N, 8, EK * B)).reshape(N, EK, B)
+        c = np.asarray(n, np.float32) @ self._directions_f32.T  # (N, bins) cos psi
+        if angular_response is None:
+            response = np.maximum(c, 0.0)
+        else:
+            response = np.zeros_like(c)
+            front = c > 0.0
+            response[front] = np.asarray(angular_response(c[front].astype(float)),
+                                         np.float32)
+        return np.matmul(light, response[:, :, None])[:, :, 0].T.astype(float)
 
     def _stencil(self, p):
         """(N, 8) rows of the interpolating nodes, (N, 8) trilinear weights, (N,) bool:
@@ -246,20 +320,25 @@ class IrradianceVolume:
         cell = (i0[:, 0] * ncell[1] + i0[:, 1]) * ncell[2] + i0[:, 2]
         brick = self.cell_brick[cell]
         fine = np.flatnonzero(brick >= 0)
-        if len(fine):  # the sub-cell of the brick, at half the spacing
+        n_grid = int(np.prod(dims))
+        while len(fine):  # down the bricks: the sub-cell at half the spacing
             tf = 2.0 * t[fine]
             j0 = np.minimum(np.floor(tf).astype(np.int64), 1)
             t[fine] = tf - j0
-            corner = j0[:, None, :] + _CORNERS[None]  # (F, 8, 3) local nodes
-            flat[fine] = (int(np.prod(dims)) + 27 * brick[fine][:, None]
-                          + (corner * [9, 3, 1]).sum(-1))
+            child = self.brick_child[brick[fine], (j0 * [4, 2, 1]).sum(-1)]
+            leaf = child < 0
+            corner = j0[leaf][:, None, :] + _CORNERS[None]  # (F, 8, 3) local nodes
+            flat[fine[leaf]] = (n_grid + 27 * brick[fine[leaf]][:, None]
+                                + (corner * [9, 3, 1]).sum(-1))
+            brick[fine[~leaf]] = child[~leaf]
+            fine = fine[~leaf]
         T = np.stack([1.0 - t, t], axis=-1)  # (N, 3, 2)
         w = (T[:, 0, :, None, None] * T[:, 1, None, :, None] * T[:, 2, None, None, :]
              ).reshape(-1, 8)
         in_box = ((f >= 0.0) & (f <= dims - 1)).all(axis=1)
         return flat, w, ~(self.clear[cell] & in_box)
 
-    def _irradiance_few(self, p, n, side):
+    def _irradiance_few(self, p, n, angular_response=None):
         """irradiance() in scalar Python for a few receivers that all lie in clear cells
         inside the node box (the usual case: a drone's photodiodes in free space); None
         when any of them needs the visibility checks or the reference gather. Numpy's
@@ -267,10 +346,10 @@ class IrradianceVolume:
         dims, step, lo, offs, ncell, n_grid = self._scalar_grid
         if self._flags is None:
             self._flags = (self.valid.tobytes(), self.clear.tobytes(),
-                           self.cell_brick.tolist())
-        valid, clear, cell_brick = self._flags
-        nodes, weights, samples, sample_weights = [], [], [], []
-        for pi, ni in zip(p.tolist(), n.tolist()):
+                           self.cell_brick.tolist(), self.brick_child.tolist())
+        valid, clear, cell_brick, brick_child = self._flags
+        nodes, weights = [], []
+        for pi in p.tolist():
             i0, t = [], []
             for k in range(3):
                 f = (pi[k] - lo[k]) / step[k]
@@ -286,9 +365,14 @@ class IrradianceVolume:
             if brick < 0:
                 base = (i0[0] * dims[1] + i0[1]) * dims[2] + i0[2]
                 corners = [base + o for o in offs]
-            else:  # the brick's sub-cell at half the spacing
-                j0 = [min(math.floor(2.0 * tk), 1) for tk in t]
-                t = [2.0 * tk - jk for tk, jk in zip(t, j0)]
+            else:
+                while True:  # down the bricks: the sub-cell at half the spacing
+                    j0 = [min(math.floor(2.0 * tk), 1) for tk in t]
+                    t = [2.0 * tk - jk for tk, jk in zip(t, j0)]
+                    child = brick_child[brick][4 * j0[0] + 2 * j0[1] + j0[2]]
+                    if child < 0:
+                        break
+                    brick = child
                 base = n_grid + 27 * brick + 9 * j0[0] + 3 * j0[1] + j0[2]
                 corners = [base + o for o in _BRICK_OFFSETS]
             tx, ty, tz = t
@@ -300,12 +384,7 @@ class IrradianceVolume:
                 return None
             nodes.append(corners)
             weights.append([wc / total for wc in w])
-            sidx, sw = octahedral_stencil(ni, side)
-            samples.append(sidx)
-            sample_weights.append(sw)
-        nodes, samples = np.array(nodes), np.array(samples)
-        vals = self.probes[nodes[:, :, None], :, samples[:, None, :]]  # (N, 8, 4, EK)
-        return np.einsum("nc,ns,ncsk->kn", weights, sample_weights, vals)
+        return self._weigh(np.array(nodes), np.array(weights), n, angular_response)
 
     def _corner_offsets(self) -> np.ndarray:
         """(8,) flat-index offsets of a cell's corner nodes (0 along single-node axes)."""
@@ -314,17 +393,63 @@ class IrradianceVolume:
         return (a[:, 0] * d[1] + a[:, 1]) * d[2] + a[:, 2]
 
 
+@dataclasses.dataclass
+class _Cells:
+    """Cells that refinement considers: grid cells (slot = cell index) or brick
+    sub-cells (slot = -1 - (8 brick + sub-cell))."""
+
+    lo: np.ndarray  # (C, 3) m, corner
+    size: np.ndarray  # (C, 3) m
+    corners: np.ndarray  # (C, 8) node rows, _CORNERS order
+    slot: np.ndarray  # (C,)
+    level: np.ndarray  # (C,) the level of the brick it would get (1: in a grid cell)
+
+    def take(self, idx) -> "_Cells":
+        return _Cells(self.lo[idx], self.size[idx], self.corners[idx], self.slot[idx],
+                      self.level[idx])
+
+
 # Up to this many receivers a query computes its stencil with the math module.
 _SCALAR_QUERY_MAX = IrradianceVolume.FEW_RECEIVERS
 
 _CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
 _BRICK_OFFSETS = [9 * a + 3 * b + c for a, b, c in _CORNERS.tolist()]
+# a brick's 27 local nodes (a, b, c) in {0, 1, 2}^3, row 9 a + 3 b + c
+_BRICK_LOCAL = np.stack(np.meshgrid(*[np.arange(3)] * 3, indexing="ij"), -1).reshape(-1, 3)
+
+# The refinement test's receiver normals, spread over the sphere.
+_TEST_NORMALS = sphere_directions(64)
 
 # The refinement test counts, at a cell's centre, the normals whose irradiance is at
 # least this fraction of the brightest normal's there: a photodiode facing a dark wall
 # next to one facing the light reads a small value whose relative error matters less
 # than the bright one's (its absolute error is the same).
 _REFINE_FLOOR = 0.1
+
+
+def _explicit_patches(light, settings) -> np.ndarray:
+    """(P,) bool: the patches the emitter refinement cut (closer to an emitter than
+    the base patch size), whose first bounce the nodes add as point sources
+    (gather.sphere_gather): small, and the brightest per area."""
+    patches = light.patches
+    near = np.zeros(len(patches), bool)
+    for emitter in light.emitters:
+        near |= (np.linalg.norm(patches.centroid - emitter.p_WS, axis=1)
+                 < settings.patch_size_m)
+    return near
+
+
+def _direction_bins(settings) -> np.ndarray:
+    """(bins, 3) the mean unit direction of each direction bin's gather rays."""
+    side = settings.volume_direction_side
+    rays = sphere_directions(settings.volume_rays)
+    bins = direction_bins(side, rays)
+    count = np.bincount(bins, minlength=side * side)
+    if (count == 0).any():
+        raise ValueError(f"volume_rays={settings.volume_rays} leaves direction bins of "
+                         f"volume_direction_side={side} empty; use more rays or fewer bins")
+    mean = np.stack([np.bincount(bins, rays[:, k], side * side) for k in range(3)], 1)
+    return mean / np.linalg.norm(mean, axis=1)[:, None]
 
 
 def _inside_solid(geometry, points: np.ndarray) -> np.ndarray:
