@@ -148,9 +148,9 @@ class IrradianceVolume:
             spacing *= 1.02 * (np.prod(dims) / settings.max_volume_nodes) ** (1.0 / 3.0)
         n_nodes, n_cells = int(np.prod(dims)), int(np.prod(np.maximum(dims - 1, 1)))
         vol = cls(lo, hi, dims, np.zeros((n_nodes, E * K, len(directions)), np.float32),
-                  directions, np.ones(n_nodes, bool), np.zeros((n_nodes, 3)), np.ones(n_cells, bool),
-                  np.full(n_cells, -1, np.int64), np.zeros((0, 8), np.int64),
-                  np.array(margin))
+                  directions, np.ones(n_nodes, bool), np.zeros((n_nodes, 3)),
+                  np.ones(n_cells, bool), np.full(n_cells, -1, np.int64),
+                  np.zeros((0, 8), np.int64), np.array(margin))
         nodes = vol.node_positions()
         vol.positions = nodes
         vol.valid = ~_inside_solid(geometry, nodes)
@@ -158,8 +158,11 @@ class IrradianceVolume:
         if len(light.patches) == 0 or E * K == 0:
             return vol
         explicit = _explicit_patches(light, settings)
-        gather = lambda points: sphere_gather(light, points, settings.volume_rays,
-                                              settings.volume_direction_side, explicit)
+
+        def gather(points):
+            return sphere_gather(light, points, settings.volume_rays,
+                                 settings.volume_direction_side, explicit)
+
         idx = np.flatnonzero(vol.valid)
         vol.probes[idx] = gather(nodes[idx])
         if (dims >= 2).all():
@@ -174,7 +177,8 @@ class IrradianceVolume:
         ncell = self.dims - 1
         ijk = np.stack(np.unravel_index(np.arange(int(np.prod(ncell))), tuple(ncell)), 1)
         base = (ijk[:, 0] * self.dims[1] + ijk[:, 1]) * self.dims[2] + ijk[:, 2]
-        cells = _Cells(lo=self.origin + ijk * self.step, size=np.tile(self.step, (len(ijk), 1)),
+        cells = _Cells(lo=self.origin + ijk * self.step,
+                       size=np.tile(self.step, (len(ijk), 1)),
                        corners=base[:, None] + self._corner_offsets()[None],
                        slot=np.arange(len(ijk)), level=np.ones(len(ijk), np.int64))
         cosines = np.maximum(self.directions @ _TEST_NORMALS.T, 0.0)  # (bins, T)
@@ -187,10 +191,11 @@ class IrradianceVolume:
             order = np.flatnonzero(worst > settings.volume_refine_tolerance)
             order = order[np.argsort(-worst[order], kind="stable")]
             cost = 18 + 8 * (cells.level[order] < settings.volume_refine_levels)
-            order = np.sort(order[np.cumsum(cost) <= budget])
-            if not len(order):
+            affordable = np.cumsum(cost) <= budget
+            if not affordable.any():
                 return
-            budget -= int((18 + 8 * (cells.level[order] < settings.volume_refine_levels)).sum())
+            budget -= int(cost[affordable].sum())
+            order = np.sort(order[affordable])
             first = self._add_bricks(geometry, gather, cells.take(order), centre[order])
             deeper = np.flatnonzero(cells.level[order] < settings.volume_refine_levels)
             cells = self._sub_cells(first + deeper, cells.level[order][deeper] + 1)
@@ -244,7 +249,8 @@ class IrradianceVolume:
         self.brick_child[parent // 8, parent % 8] = index[~grid]
         self.brick_child = np.concatenate([self.brick_child,
                                            np.full((len(pos), 8), -1, np.int64)])
-        self.probes = np.concatenate([self.probes, probes.reshape(-1, *self.probes.shape[1:])])
+        self.probes = np.concatenate([self.probes,
+                                      probes.reshape(-1, *self.probes.shape[1:])])
         self.valid = np.concatenate([self.valid, valid.ravel()])
         self.positions = np.concatenate([self.positions, pos.reshape(-1, 3)])
         return first
