@@ -12,7 +12,9 @@ import numpy as np
 
 from aira_drake.evaluation.fast_path_error import fast_path_error, free_space_receivers
 from aira_drake.light.emitters import emitters_from_scene
-from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
+from aira_drake.light.reflections.model import default_cache_dir
+from aira_drake.light.reflections.settings import ReflectionSettings
+from aira_drake.light.scene_reflections import scene_reflections
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.loading import load_scene, scene_content_hash
 
@@ -29,9 +31,9 @@ def main() -> None:
     for path in args.scenes:
         scene = load_scene(path)
         geometry = SceneGeometry.from_scene(scene)
-        model = ReflectionModel.build(geometry, emitters_from_scene(scene),
-                                      cache_dir=default_cache_dir(),
-                                      scene_hash=scene_content_hash(path))
+        model = scene_reflections(geometry, emitters_from_scene(scene),
+                                  ReflectionSettings().bounces, cache_dir=default_cache_dir(),
+                                  scene_hash=scene_content_hash(path))
         p, n = free_space_receivers(geometry, args.receivers,
                                     np.random.default_rng(args.seed),
                                     clearance_m=args.clearance_m)

@@ -251,17 +251,16 @@ def ours_at_reference(ref: StoredReference, cache_dir=None) -> dict:
     """{"reference": (K, N), "fast": (K, N)} W/m^2: our ReflectionModel (default
     settings) at the stored receivers, with the reference's emitters."""
     from aira_drake.light.emitters import emitters_from_scene
-    from aira_drake.light.reflections.model import ReflectionModel, default_cache_dir
-    from aira_drake.light.reflections.settings import ReflectionSettings
+    from aira_drake.light.reflections.model import default_cache_dir
+    from aira_drake.light.scene_reflections import scene_reflections
     from aira_drake.scene.geometry import SceneGeometry
-    from aira_drake.scene.loading import load_scene, scene_content_hash
 
     scene = load_scene(ref.scene_path)
     if ref.lambertian_order is not None:
         scene = mc.with_lambertian_emitters(scene, ref.lambertian_order, ref.power_w)
-    model = ReflectionModel.build(
-        SceneGeometry.from_scene(scene), emitters_from_scene(scene),
-        ReflectionSettings(bounces=ref.bounces), cache_dir=cache_dir or default_cache_dir(),
+    model = scene_reflections(
+        SceneGeometry.from_scene(scene), emitters_from_scene(scene), ref.bounces,
+        cache_dir=cache_dir or default_cache_dir(),
         scene_hash=scene_content_hash(ref.scene_path))
     p = np.array([r.position_m for r in ref.receivers], float)
     n = np.array([r.normal for r in ref.receivers], float)

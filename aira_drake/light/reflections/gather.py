@@ -118,7 +118,7 @@ class SurfaceLight:
         face, normal = tri[front], normal[front]
         point = o[front] + d[front] * dist[front, None]
         rho_pi = self.geometry.reflectance[face] / math.pi
-        first = np.ones(len(front))
+        first = np.ones(len(front), bool)
         if K > 1 or explicit is not None:
             patch = self.patches.tree.locate(face, point, (u[front], v[front]))
             on = patch >= 0
@@ -126,10 +126,11 @@ class SurfaceLight:
                 safe = np.where(on, patch, 0)
                 gap = self.patches.centroid[safe] - o[front]
                 first[on & explicit[safe] & ((gap * gap).sum(-1) > (
-                    EXPLICIT_DISTANCE * self.patches.radius[safe]) ** 2)] = 0.0
+                    EXPLICIT_DISTANCE * self.patches.radius[safe]) ** 2)] = False
+        lit = np.flatnonzero(first)  # the rays whose first bounce is traced here
         for e, emitter in enumerate(self.emitters):
-            out[e, 0, front] = first * rho_pi * direct_irradiance(
-                self.geometry, [emitter], point, normal)
+            out[e, 0, front[lit]] = rho_pi[lit] * direct_irradiance(
+                self.geometry, [emitter], point[lit], normal[lit])
         if K > 1:
             out[:, 1:, front[on]] = (rho_pi[on]
                                      * self.incident_w_m2[:, 1:K, patch[on]])
@@ -227,17 +228,18 @@ def sphere_gather(light: SurfaceLight, points_W, n_rays: int, side: int,
     # (M, B) one-hot x each ray's solid angle: the binning as one BLAS product
     project = np.zeros((n_rays, n_bins))
     project[np.arange(n_rays), direction_bins(side, dirs)] = 4.0 * math.pi / n_rays
-    hot = None if explicit is None or K == 0 else np.flatnonzero(explicit)
+    hot = np.flatnonzero(explicit) if explicit is not None and K > 0 else np.zeros(0, int)
+    explicit = explicit if len(hot) else None
     out = np.zeros((len(p), E * K, n_bins), np.float32)
     per_batch = max(1, _RAY_BATCH // n_rays)
     for s in range(0, len(p), per_batch):
         idx = np.arange(s, min(len(p), s + per_batch))
         L = light.radiance(np.repeat(p[idx], n_rays, axis=0), np.tile(dirs, (len(idx), 1)),
-                           explicit if hot is not None and len(hot) else None)
+                           explicit)
         # one (EK B, M) x (M, bins) product: a contiguous 2-D matmul runs in BLAS
         out[idx] = (L.reshape(E * K * len(idx), n_rays) @ project).reshape(
             E * K, len(idx), -1).transpose(1, 0, 2)
-        if hot is not None and len(hot):
+        if len(hot):
             value, u = light.explicit_first_bounce(p[idx], hot)  # (E, B, H), (B, H, 3)
             b = direction_bins(side, u.reshape(-1, 3)).reshape(len(idx), -1)
             flat = (np.arange(len(idx))[:, None] * n_bins + b).ravel()
