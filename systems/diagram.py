@@ -1,5 +1,7 @@
 """The landing Diagram: quadrotor, bulb, light transport, sensors, servo and guidance."""
 
+import dataclasses
+
 import numpy as np
 from pydrake.common import RandomDistribution
 from pydrake.systems.framework import DiagramBuilder
@@ -202,7 +204,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     servo.set_name(SERVO)
     # What a reading means (dark output, noise, ADC step, saturation), from the same
     # photodiode and ADC as the PhotodiodeArray: the guidance and the filter assume it.
-    reading = reading_constants(scenario.photodiode, scenario.adc)
+    reading = dataclasses.replace(reading_constants(scenario.photodiode, scenario.adc),
+                                  latency_s=reading_latency_s(scenario))
     guide = builder.AddSystem(Guidance(rig, scenario.guidance, scenario.guidance_rate_hz,
                                        scene, reading))
     guide.set_name(GUIDANCE)
@@ -290,6 +293,18 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     diagram = builder.Build()
     diagram.set_name("aira_landing")
     return diagram
+
+
+def reading_latency_s(scenario: Scenario) -> float:
+    """s, the age of the light in the readings the guidance gets. Drake's discrete
+    updates at one instant all read the state from before it, so the Guidance's update
+    reads the PhotodiodeArray's sample of one ADC period before (its readings are
+    discrete state); the ReadingFilter's output follows its input at once (direct
+    feedthrough) and adds only its delay_samples."""
+    samples = 1
+    if scenario.reading_filter.enabled:
+        samples += scenario.reading_filter.delay_samples
+    return samples / scenario.adc.sample_rate_hz
 
 
 def _AddFaultStages(builder, scenario: Scenario, bulb, servo, num_emitters: int,

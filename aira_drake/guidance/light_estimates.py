@@ -3,7 +3,8 @@
 What the guidance law (aira_drake/guidance/photodiode_law.py) reads off the photodiodes (PD):
 
 - sweeps: ``fit_yaw_sweep`` (the light's azimuth from a PD turned through 360 deg, a
-  virtual ArPD), ``sweep_background_v`` (the level facing away from the light),
+  virtual ArPD), ``fit_yaw_lobe`` (the same from the readings near the peak alone,
+  blind to light from behind), ``sweep_background_v`` (the level facing away from the light),
   ``fit_tilt_sweep`` (the servo tilt that aims the PD at the light);
 - the approach: ``window_slope`` (d(level)/dt over a short window), ``tilt_rate_rad_s``
   (the tilt rate that keeps a PD aimed while the irradiance grows),
@@ -54,6 +55,61 @@ def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:
     A = np.column_stack([np.ones_like(az), np.cos(az), np.sin(az)])
     (c, ca, sa), *_ = np.linalg.lstsq(A * sw[:, None], v * sw, rcond=None)
     return SweepFit(math.atan2(sa, ca), math.hypot(ca, sa), float(c))
+
+
+@dataclasses.dataclass(frozen=True)
+class LobeFit:
+    """The light's azimuth from the readings near a yaw sweep's peak alone."""
+
+    angle_rad: float  # rad, the lobe's axis
+    error_rad: float  # rad, its standard error under white reading noise (pi: no fit)
+
+
+def fit_yaw_lobe(azimuth_rad, values_v, noise_rms_v: float, n_bins: int = 36,
+                 half_width_rad: float = math.radians(60.0), iterations: int = 3) -> LobeFit:
+    """c + a cos(az - angle) fitted only within half_width_rad of the lobe's axis
+    (found by iterating from the highest azimuth bin), every bin weighted equally.
+
+    A side-facing cosine PD reads a light at azimuth psi as a half-cosine lobe,
+    max(cos(az - psi), 0): within +-60 deg of the direct lobe's axis the direct light is
+    exactly the fitted cosine, and light arriving from more than 150 deg away from it
+    (lit surfaces behind the drone) adds nothing to those readings. The whole turn's
+    first harmonic (fit_yaw_sweep) counts that light too and is pulled towards it:
+    beyond an opening, by 5-10 deg towards the bright room behind the drone. The price
+    is noise: a third of the samples and a narrower lever arm, against the lobe's full
+    height where the whole turn's harmonic has half of it, give an error 1.13 times the
+    whole turn's for a lone lobe, so the law uses it where it is precise enough
+    (YawSearchParams.lobe_max_error_rad).
+    """
+    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    v = np.asarray(values_v, float)
+    if az.size < 3:
+        return LobeFit(0.0, math.pi)
+    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
+    counts = np.bincount(bins, minlength=n_bins)
+    sums = np.bincount(bins, weights=v, minlength=n_bins)
+    seen = counts > 0
+    means = np.where(seen, sums / np.maximum(counts, 1), -np.inf)
+    angle = (int(np.argmax(means)) + 0.5) * 2.0 * math.pi / n_bins
+    weight = 1.0 / counts[bins]  # each bin's samples together weigh as one sample
+    error = math.pi
+    for _ in range(iterations):
+        d = np.angle(np.exp(1j * (az - angle)))
+        near = np.abs(d) <= half_width_rad
+        if np.count_nonzero(seen[np.unique(bins[near])]) < 4:
+            return LobeFit(angle, math.pi)
+        A = np.column_stack([np.ones(near.sum()), np.cos(d[near]), np.sin(d[near])])
+        w = weight[near]
+        normal = A.T @ (A * w[:, None])
+        (c, a, b) = np.linalg.solve(normal, A.T @ (w * v[near]))
+        if a <= 0.0:  # no peak within the window
+            return LobeFit(angle, math.pi)
+        # Weighted least squares with white noise: cov = N^-1 (A^T W^2 A) N^-1 sigma^2.
+        inverse = np.linalg.inv(normal)
+        cov = inverse @ (A.T @ (A * (w * w)[:, None])) @ inverse * noise_rms_v**2
+        angle = angle + math.atan2(b, a)
+        error = min(math.sqrt(max(cov[2, 2], 0.0)) / a, math.pi)
+    return LobeFit(float(np.mod(angle, 2.0 * math.pi)), float(error))
 
 
 def sweep_direction_error_rad(fit: SweepFit, n_samples: int, noise_rms_v: float) -> float:

@@ -42,6 +42,12 @@ class YawSearchParams:
     # a 2-sigma heading error then drifts 0.4 m sideways in ~4 m.
     direction_tolerance_rad: float = math.radians(3.0)
     max_turns: int = 3  # each turn costs 4 s; 3 turns cut the error by sqrt(3)
+    # rad: the heading comes from the lobe around the sweep's peak (light_estimates.
+    # fit_yaw_lobe, blind to lit surfaces behind the drone, which pull the whole turn's
+    # fit 5-10 deg off beyond an opening) when that fit's standard error is within this,
+    # i.e. as precise as a sweep is asked to be; from the whole turn otherwise (faint
+    # light, where noise, not bias, limits the heading).
+    lobe_max_error_rad: float = math.radians(3.0)
     # m, the room the law assumes on either side of its path (half a 0.8 m door, the
     # narrowest opening it should pass): an advance ends for a new sweep before a
     # 2-sigma heading error can drift this far sideways, so a faint, uncertain
@@ -94,6 +100,16 @@ class AdvanceParams:
     # (~2 cm/s x 10 s = 0.1 m, Disturbances.velocity_drift_m_s_sqrt_s), rounded up.
     edge_clearance_m: float = 0.3
     sidestep_speed_m_s: float = 0.3  # m/s, the sideways step's speed (the centring cap)
+    # After a jump the drone is among the edges of an opening and the walls beyond it,
+    # and there a sweep's heading is least sure: lit walls beside the light's direction
+    # bias even the lobe fit by 2-4 deg (env4, env5 after their jumps), and the drifting
+    # velocity estimate crabs the path by 2-3 deg more (2 cm/s at 0.5 m/s after ~30 s).
+    # So each advance after a jump flies this fraction of the range the tilt sweep
+    # implies (r = h / tan(tilt)) and measures again: the sideways error of one leg
+    # stays within ~0.15 m at 2 m, and each new sweep re-aims at the light instead of
+    # letting the error grow. Never shorter than the height above the light: within
+    # r = h the array takes over (switch_min_tilt_rad).
+    after_jump_leg_fraction: float = 0.5
     # E ~ 1/d^n along the approach: 2 for a PD aimed at a point source whose intensity
     # does not change over the approach (the hint d(tilt)/dt = tan(tilt)/n d(lnE)/dt).
     irradiance_distance_exponent: float = 2.0

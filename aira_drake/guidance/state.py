@@ -64,6 +64,13 @@ class GuidanceState:
     filtered_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, EMA
     yaw_prev_rad: float = math.nan  # rad, last yaw estimate
     yaw_unwrapped_rad: float = math.nan  # rad, yaw without 2 pi jumps
+    # rad, the yaw estimate's and measured servo tilt's change over the last step, and
+    # the tilt then: a reading's light is older than the step that gets it
+    # (ReadingConstants.latency_s), and the sweeps log it against the yaw and tilt of
+    # its own time (at_light_time).
+    yaw_step_rad: float = 0.0
+    tilt_step_rad: float = 0.0
+    tilt_prev_rad: float = math.nan
     yaw_target_rad: float = math.nan  # rad, heading to hold
     tilt_cmd_rad: float = 0.0  # rad, servo command
     last_tilt_cmd_rad: float = math.nan  # rad, the servo command of the previous step
@@ -185,12 +192,19 @@ def observed(state: GuidanceState, params: GuidanceParams, obs: Observation) -> 
             state, phase_t0_s=obs.t, history=((state.phase, obs.t),),
             altitude_ref_m=obs.est.altitude_m, filtered_v=obs.v.copy(),
             yaw_prev_rad=obs.est.yaw_rad, yaw_unwrapped_rad=obs.est.yaw_rad,
-            yaw_target_rad=obs.est.yaw_rad)
+            yaw_target_rad=obs.est.yaw_rad, tilt_prev_rad=obs.tilt)
     alpha = 1.0 - math.exp(-obs.dt / params.reading_filter_tau_s)
+    yaw_step = wrap_angle(obs.est.yaw_rad - state.yaw_prev_rad)
     return replaced(
         state, filtered_v=state.filtered_v + alpha * (obs.v - state.filtered_v),
         position_xy_m=state.position_xy_m + obs.dt * world_from_heading_xy(
             obs.est.v_H[:2], obs.est.yaw_rad),
-        yaw_prev_rad=obs.est.yaw_rad,
-        yaw_unwrapped_rad=state.yaw_unwrapped_rad
-        + wrap_angle(obs.est.yaw_rad - state.yaw_prev_rad))
+        yaw_prev_rad=obs.est.yaw_rad, yaw_step_rad=yaw_step,
+        yaw_unwrapped_rad=state.yaw_unwrapped_rad + yaw_step,
+        tilt_step_rad=obs.tilt - state.tilt_prev_rad, tilt_prev_rad=obs.tilt)
+
+
+def at_light_time(now: float, step: float, obs: Observation, latency_s: float) -> float:
+    """A quantity (yaw, tilt) when the light in this step's reading arrived, latency_s
+    ago: extrapolated back along its last step (the sweeps turn at constant rate)."""
+    return now - step * latency_s / obs.dt

@@ -16,7 +16,7 @@ from aira_drake.guidance.advance import edge_sidestep
 from aira_drake.guidance.commands import command
 from aira_drake.guidance.light_estimates import fit_tilt_sweep
 from aira_drake.guidance.recovery import lost_or_retry
-from aira_drake.guidance.state import DOWNWARD_TILT_RAD, entered, replaced
+from aira_drake.guidance.state import DOWNWARD_TILT_RAD, at_light_time, entered, replaced
 from aira_drake.guidance.yaw_search import height_above_light_m, single_pd_leg
 
 
@@ -29,7 +29,8 @@ def step_tilt_sweep(params, roles, reading, s, obs):
         s = replaced(s, substage=1, tilt_cmd_rad=0.0)
     if s.substage == 1:  # ramp up, logging
         s = replaced(
-            s, sweep_x_rad=np.append(s.sweep_x_rad, obs.tilt),
+            s, sweep_x_rad=np.append(s.sweep_x_rad, at_light_time(
+                obs.tilt, s.tilt_step_rad, obs, reading.latency_s)),
             sweep_v=np.append(s.sweep_v, obs.v[roles.single]),
             tilt_cmd_rad=min(s.tilt_cmd_rad + rate * obs.dt, DOWNWARD_TILT_RAD))
         if s.tilt_cmd_rad >= DOWNWARD_TILT_RAD and obs.tilt >= DOWNWARD_TILT_RAD - tolerance:
@@ -53,7 +54,8 @@ def step_tilt_sweep(params, roles, reading, s, obs):
     if s.substage == 4:  # ramp down facing away, logging the ambient tilt profile
         n_B = roles.frames.normals_B(obs.tilt)[roles.single]
         s = replaced(
-            s, away_tilt_rad=np.append(obs.tilt, s.away_tilt_rad),
+            s, away_tilt_rad=np.append(at_light_time(obs.tilt, s.tilt_step_rad, obs,
+                                                     reading.latency_s), s.away_tilt_rad),
             away_up=np.append(float(n_B @ obs.est.up_B), s.away_up),
             away_v=np.append(obs.v[roles.single], s.away_v),
             tilt_cmd_rad=max(s.tilt_cmd_rad - rate * obs.dt, 0.0))
@@ -99,11 +101,14 @@ def _tilt_sweep_found_nothing(params, reading, s, best: float, peak_above_v: flo
 def _after_tilt_sweep(params, roles, s, obs):
     """AIRA: advance. MPD: a leg of the range the tilt implies (r = h / tan(tilt)),
     or descend when that range is below the stop radius."""
-    if roles.law == "aira":
-        side_m, side_xy = edge_sidestep(params, s, obs.est.yaw_rad + roles.single_az_rad)
-        return entered(s, "advance", obs.t, leg_goal_m=s.heading_leg_m,
-                       sidestep_left_m=side_m, sidestep_xy=side_xy)
     h = height_above_light_m(params, obs)
     tan_best = math.tan(min(s.best_tilt_rad, DOWNWARD_TILT_RAD - 1e-6))
     s = replaced(s, range_est_m=h / max(tan_best, 1e-6))
+    if roles.law == "aira":
+        goal = s.heading_leg_m
+        if not np.isnan(s.jump_xy_m[0]):  # among an opening's edges: shorter legs
+            goal = min(goal, max(params.advance.after_jump_leg_fraction * s.range_est_m, h))
+        side_m, side_xy = edge_sidestep(params, s, obs.est.yaw_rad + roles.single_az_rad)
+        return entered(s, "advance", obs.t, leg_goal_m=goal,
+                       sidestep_left_m=side_m, sidestep_xy=side_xy)
     return single_pd_leg(params, s, obs)

@@ -13,10 +13,11 @@ import numpy as np
 
 from aira_drake.frames import wrap_angle
 from aira_drake.guidance.commands import command
-from aira_drake.guidance.light_estimates import (fit_yaw_sweep, sweep_background_v,
+from aira_drake.guidance.light_estimates import (fit_yaw_lobe, fit_yaw_sweep,
+                                                 sweep_background_v,
                                                  sweep_direction_error_rad)
 from aira_drake.guidance.recovery import lost_or_retry
-from aira_drake.guidance.state import entered, replaced
+from aira_drake.guidance.state import at_light_time, entered, replaced
 
 
 def height_above_light_m(params, obs) -> float:
@@ -31,8 +32,9 @@ def step_yaw_sweep(params, roles, reading, s, obs):
                                 > params.hold.tilt_tolerance_rad):
             return s, command(params, s, obs, yaw_rate=0.0, tilt=search.sweep_tilt_rad)
         s = replaced(s, substage=1, sweep_start_rad=s.yaw_unwrapped_rad)
+    yaw = at_light_time(s.yaw_unwrapped_rad, s.yaw_step_rad, obs, reading.latency_s)
     s = replaced(
-        s, sweep_x_rad=np.append(s.sweep_x_rad, s.yaw_unwrapped_rad + roles.single_az_rad),
+        s, sweep_x_rad=np.append(s.sweep_x_rad, yaw + roles.single_az_rad),
         sweep_v=np.append(s.sweep_v, obs.v[roles.single]))
     turns = int(abs(s.yaw_unwrapped_rad - s.sweep_start_rad) // (2.0 * math.pi))
     if turns > s.sweep_turns:
@@ -54,6 +56,17 @@ def _sweep_direction_error_rad(params, reading, s) -> float:
     2.2 deg."""
     fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, params.yaw_search.sweep_bins)
     return sweep_direction_error_rad(fit, s.sweep_v.size, reading.reading_noise_v)
+
+
+def _sweep_heading(params, reading, s, fit) -> tuple[float, float]:
+    """(rad, its standard error rad): the light's azimuth from the lobe around the
+    sweep's peak when that is precise enough, else from the whole turn."""
+    search = params.yaw_search
+    lobe = fit_yaw_lobe(s.sweep_x_rad, s.sweep_v, reading.reading_noise_v,
+                        search.sweep_bins)
+    if lobe.error_rad <= search.lobe_max_error_rad:
+        return lobe.angle_rad, lobe.error_rad
+    return fit.angle_rad, _sweep_direction_error_rad(params, reading, s)
 
 
 def _heading_leg_m(params, direction_error_rad: float) -> float:
@@ -82,13 +95,14 @@ def _after_yaw_sweep(params, roles, reading, s, obs):
         ambient = (s.background_v - reading.dark_v
                    > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v)
         s = replaced(s, ambient_mode=ambient, ambient_ab_v=())
-    s = replaced(s, heading_leg_m=_heading_leg_m(
-        params, _sweep_direction_error_rad(params, reading, s)) if directional else math.inf)
     if directional:
+        direction_rad, error_rad = _sweep_heading(params, reading, s, fit)
         level = max(fit.offset_v - reading.dark_v, floor)
+        s = replaced(s, heading_leg_m=_heading_leg_m(params, error_rad))
         return entered(s, "face_max", obs.t,
-                       yaw_target_rad=wrap_angle(fit.angle_rad - roles.single_az_rad),
+                       yaw_target_rad=wrap_angle(direction_rad - roles.single_az_rad),
                        range_est_m=fit.amplitude_v / level * height_above_light_m(params, obs))
+    s = replaced(s, heading_leg_m=math.inf)
     if roles.motorized:  # maybe the light is under the drone: the tilt sweep decides
         return entered(s, "tilt_sweep", obs.t, yaw_target_rad=obs.est.yaw_rad,
                        overhead_probe=True)

@@ -35,6 +35,11 @@ class ReadingConstants:
     # V, readings at or above this count as saturated: the OPT101's swing
     # (photodiode.saturation_voltage) less SATURATION_MARGIN_V.
     saturation_v: float
+    # s, how old the light in a reading is when the guidance gets it: one ADC sample
+    # period, plus the reading filter's delay_samples; set where the Diagram is built
+    # (systems/diagram.py, reading_latency_s). The drone's designer knows the chain, so
+    # the law may use it: a yaw sweep at 90 deg/s turns 1.8 deg in 20 ms.
+    latency_s: float = 0.0
 
     @property
     def reading_noise_v(self) -> float:

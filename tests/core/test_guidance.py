@@ -16,6 +16,7 @@ from aira_drake.guidance.light_estimates import arpd_direction_H
 from aira_drake.guidance.params import AdvanceParams, GuidanceParams
 from aira_drake.guidance.roles import rig_roles
 from aira_drake.guidance.advance import _advance_transition, edge_sidestep
+from aira_drake.guidance.tilt_sweep import _after_tilt_sweep
 from aira_drake.guidance.state import PHASES, Estimate, Observation, entered, replaced
 from aira_drake.sensing.photodiode import AdcParams, Opt101Params, reading_noise_rms_v
 from aira_drake.sensing.reading_constants import (SATURATION_MARGIN_V, ReadingConstants,
@@ -518,3 +519,67 @@ def test_the_array_takes_over_only_from_a_motorized_pd_aimed_steeply_down(tilt_d
                       dt=DT_S)
     nxt = _advance_transition(params, roles, state, obs)
     assert nxt.phase == next_phase
+
+
+def _yaw_sweep_heading(told_latency_s, age_steps=1, distance_m=3.0, seed=0):
+    """The heading (rad) a yaw sweep in place at distance_m from the bulb chooses when
+    each reading holds the light of age_steps guidance steps ago (as the Diagram's
+    sample-and-filter chain delivers it) and the law is told the latency is
+    told_latency_s. The light is at azimuth pi."""
+    rig = rigs.make_rig("aira")
+    roles = rig_roles(rig)
+    params = GuidanceParams()
+    reading = dataclasses.replace(READING, latency_s=told_latency_s)
+    rng = np.random.default_rng(seed)
+    p = np.array([distance_m, 0.0, 1.1])
+    state = photodiode_law.initial_guidance_state(params, roles, reading)
+    yaws, tilt, yaw = [0.0] * (age_steps + 1), 0.0, 0.0
+    for k in range(400):
+        v = readings_v(rig, p, yaws[-1 - age_steps], tilt, rng)
+        estimate = Estimate(altitude_m=1.1, yaw_rad=wrap_angle(yaw), v_H=np.zeros(3))
+        state, cmd = photodiode_law.guidance_step(params, roles, reading, state, v, tilt,
+                                                  estimate, k * DT_S, DT_S)
+        if state.phase != "yaw_sweep":
+            assert state.phase == "face_max"
+            return state.yaw_target_rad
+        yaw += cmd.yaw_rate_rad_s * DT_S
+        yaws.append(yaw)
+    raise AssertionError("the sweep did not end")
+
+
+def test_the_yaw_sweep_pairs_each_reading_with_the_heading_of_its_light():
+    """Readings one 40 ms guidance step old (twice the Diagram's 20 ms, so that the
+    effect stands above the noise), during a 90 deg/s sweep: a law that pairs them with
+    the heading of the step that gets them turns 3.6 deg past the light; told the
+    chain's latency (ReadingConstants.latency_s), it pairs them with the heading their
+    light arrived at."""
+    late = wrap_angle(_yaw_sweep_heading(0.0) - math.pi)
+    assert math.degrees(late) == pytest.approx(3.6, abs=0.5)
+    told = wrap_angle(_yaw_sweep_heading(DT_S) - math.pi)
+    assert abs(math.degrees(told)) < 0.5
+    # Fresh readings and no latency: the same as the told case, within the noise.
+    fresh = wrap_angle(_yaw_sweep_heading(0.0, age_steps=0) - math.pi)
+    assert abs(math.degrees(fresh - told)) < 0.5
+
+
+@pytest.mark.parametrize("range_m", [4.0, 1.5])
+def test_after_a_jump_each_advance_flies_half_the_range_the_tilt_implies(range_m):
+    """Before any jump the advance is as long as the heading allows (here unlimited);
+    after one, it ends for a new sweep after half the range r = h / tan(tilt), and never
+    before the array's reach (r = h)."""
+    params = GuidanceParams()
+    roles = rig_roles(rigs.make_rig("aira"))
+    altitude = 1.1
+    h = altitude + params.source_depth_m
+    obs = Observation(v=np.full(3, DARK_V), tilt=0.0,
+                      est=Estimate(altitude_m=altitude, yaw_rad=0.0, v_H=np.zeros(3)),
+                      t=20.0, dt=DT_S)
+    state = photodiode_law.initial_guidance_state(params, roles, READING)
+    state = entered(state, "tilt_sweep", 18.0, best_tilt_rad=math.atan2(h, range_m),
+                    heading_leg_m=math.inf)
+    assert _after_tilt_sweep(params, roles, state, obs).leg_goal_m == math.inf
+    jumped = replaced(state, jump_xy_m=np.array([1.0, 0.0]),
+                      jump_motion_xy=np.array([0.0, 1.0]), position_xy_m=np.array([1.0, 0.0]))
+    leg = _after_tilt_sweep(params, roles, jumped, obs)
+    assert leg.phase == "advance"
+    assert leg.leg_goal_m == pytest.approx(max(0.5 * range_m, h))

@@ -9,7 +9,8 @@ from aira_drake.guidance import rigs
 from aira_drake.frames import wrap_angle
 from aira_drake.guidance.light_estimates import (arpd_direction_H, arpd_gradient_H,
                                         best_tilt_from_ratio, fit_tilt_sweep,
-                                        fit_yaw_sweep, sweep_background_v,
+                                        fit_yaw_lobe, fit_yaw_sweep,
+                                        sweep_background_v,
                                         sweep_direction_error_rad,
                                         tilt_rate_rad_s, window_slope)
 
@@ -131,3 +132,57 @@ def test_sweep_direction_error_matches_the_spread_of_noisy_fits():
 def test_sweep_direction_error_is_capped_without_contrast():
     flat = fit_yaw_sweep(np.linspace(0, 6, 50), np.full(50, 0.01), 36)
     assert sweep_direction_error_rad(flat, 50, 1e-4) == pytest.approx(math.pi)
+
+
+def _two_lobes(az, direct_az, behind_az, behind_fraction):
+    """A side-facing cosine PD turning in place: the bulb's half-cosine lobe plus a lit
+    wall's, behind_fraction as bright, from behind_az."""
+    return (DARK_V + 0.02 * np.maximum(np.cos(az - direct_az), 0.0)
+            + behind_fraction * 0.02 * np.maximum(np.cos(az - behind_az), 0.0))
+
+
+def test_fit_yaw_lobe_ignores_light_from_behind_that_pulls_the_whole_turn():
+    # A wall 160 deg from the bulb (the bright room behind a drone that has just come
+    # through an opening) at 0.3 of the bulb: the first harmonic adds the two lobes'
+    # vectors and turns 8 deg towards the wall; the readings within 60 deg of the
+    # bulb's lobe hold none of the wall's light (it lights a PD facing within 90 deg
+    # of it), so the lobe fit is exact.
+    az = np.linspace(0.0, 2 * math.pi, 100, endpoint=False) + 0.05
+    direct, behind = math.radians(-160.0), 0.0
+    v = _two_lobes(az, direct, behind, 0.3)
+    whole = wrap_angle(fit_yaw_sweep(az, v, 36).angle_rad - direct)
+    lobe = fit_yaw_lobe(az, v, NOISE_V, 36)
+    # Closed form of the first harmonic: the vector sum of the two lobes' A/2.
+    expected = wrap_angle(math.atan2(math.sin(direct) + 0.3 * math.sin(behind),
+                                     math.cos(direct) + 0.3 * math.cos(behind)) - direct)
+    assert whole == pytest.approx(expected, abs=1e-3)
+    assert abs(whole) > math.radians(7.0)
+    assert wrap_angle(lobe.angle_rad - direct) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_fit_yaw_lobe_error_matches_the_spread_of_noisy_fits():
+    rng = np.random.default_rng(6)
+    az = np.linspace(0.0, 2.0 * math.pi, 100, endpoint=False)
+    angles, errors = [], []
+    for _ in range(1000):
+        v = _two_lobes(az, 2.0, 2.0 + math.pi, 0.2) + rng.normal(0.0, NOISE_V, az.size)
+        fit = fit_yaw_lobe(az, v, NOISE_V, 36)
+        angles.append(wrap_angle(fit.angle_rad - 2.0))
+        errors.append(fit.error_rad)
+    assert abs(np.mean(angles)) < 0.2 * np.std(angles)  # unbiased
+    assert np.std(angles) == pytest.approx(np.median(errors), rel=0.1)
+    # The price of ignoring two thirds of the turn, in closed form: the sine
+    # coefficient over +-60 deg has variance sigma^2 / (n/3 <sin^2>), <sin^2> = 1/2 -
+    # sin(120 deg) / (4 pi/3), against the lobe's full height A = 0.02; the whole
+    # turn's error is sigma sqrt(2 / n) / (A / 2): 1.13 times that.
+    mean_sin2 = 0.5 - math.sin(math.radians(120.0)) / (4.0 * math.pi / 3.0)
+    lobe = NOISE_V / math.sqrt(az.size / 3.0 * mean_sin2) / 0.02
+    whole = NOISE_V * math.sqrt(2.0 / az.size) / 0.01
+    assert np.median(errors) == pytest.approx(lobe, rel=0.1)
+    assert lobe / whole == pytest.approx(1.13, abs=0.01)
+
+
+def test_fit_yaw_lobe_reports_no_fit_without_a_peak():
+    az = np.linspace(0.0, 2 * math.pi, 100, endpoint=False)
+    assert fit_yaw_lobe(az, np.full(100, DARK_V), NOISE_V).error_rad == pytest.approx(math.pi)
+    assert fit_yaw_lobe(az[:2], np.full(2, DARK_V), NOISE_V).error_rad == pytest.approx(math.pi)

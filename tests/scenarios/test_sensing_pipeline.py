@@ -116,3 +116,40 @@ def test_the_example_scenario_loads_with_the_altimeter_and_filter_on():
     assert scenario.altimeter.enabled and scenario.reading_filter.enabled
     assert scenario.altimeter.on_time_s == 0.033 and scenario.servo.play_deg == 1.8
     assert scenario.filters == []  # bare photodiodes: the default stack blocks the bursts
+
+
+@pytest.mark.parametrize("filtered, delay_samples", [(True, 0), (False, 0), (True, 1)])
+def test_the_guidance_is_told_how_old_its_readings_light_is(filtered, delay_samples):
+    """The bulb goes out at 1.01 s, between two ADC samples. What the Guidance will read
+    at each instant t is what its readings port holds just before t (Drake's
+    discrete updates at t all read the state from before t): the drop reaches it
+    reading_latency_s after the first sample that saw the bulb out (1.02 s): one
+    sample period, with the reading filter (direct feedthrough) or without; with
+    delay_samples, that many more."""
+    from pydrake.systems.analysis import Simulator
+
+    from aira_drake import faults
+    from systems.diagram import MakeLandingDiagram, reading_latency_s
+
+    scenario = Scenario(start=[0.5, 0.0, 1.1], duration_s=2.0, reflection_bounces=0,
+                        altimeter=altimeter.AltimeterParams(enabled=False),
+                        reading_filter=ReadingFilterParams(enabled=filtered,
+                                                           delay_samples=delay_samples),
+                        faults=[faults.BulbOff(start_s=1.01, duration_s=10.0)])
+    diagram = MakeLandingDiagram(scenario)
+    guide = diagram.GetSubsystemByName(names.GUIDANCE)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    period = 1.0 / scenario.adc.sample_rate_hz
+    first_dark = None
+    for k in range(48, 60):  # the ADC's instants from 0.96 s to 1.18 s
+        t = k * period
+        simulator.AdvanceTo(t - 1e-6)
+        guide_context = guide.GetMyContextFromRoot(simulator.get_context())
+        down = guide.get_readings_input_port().Eval(guide_context)[1]
+        if down < scenario.photodiode.dark_output_v + 1e-3 and first_dark is None:
+            first_dark = t
+    assert first_dark is not None
+    latency = reading_latency_s(scenario)
+    assert latency == pytest.approx((1 + delay_samples) * period)
+    assert first_dark - 1.02 == pytest.approx(latency, abs=1e-6)
