@@ -44,9 +44,10 @@ class YawSearchParams:
     max_turns: int = 3  # each turn costs 4 s; 3 turns cut the error by sqrt(3)
     # rad: the heading comes from the lobe around the sweep's peak (light_estimates.
     # fit_yaw_lobe, blind to lit surfaces behind the drone, which pull the whole turn's
-    # fit 5-10 deg off beyond an opening) when that fit's standard error is within this,
-    # i.e. as precise as a sweep is asked to be; from the whole turn otherwise (faint
-    # light, where noise, not bias, limits the heading).
+    # fit 5-10 deg off beyond an opening) when the whole turn differs from it by more
+    # than the lobe's standard error and that error is within this, i.e. as precise as
+    # a sweep is asked to be; from the whole turn otherwise (faint light, where noise,
+    # not bias, limits the heading; yaw_search._sweep_heading).
     lobe_max_error_rad: float = math.radians(3.0)
     # m, the room the law assumes on either side of its path (half a 0.8 m door, the
     # narrowest opening it should pass): an advance ends for a new sweep before a

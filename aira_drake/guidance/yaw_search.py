@@ -60,11 +60,19 @@ def _sweep_direction_error_rad(params, reading, s) -> float:
 
 def _sweep_heading(params, reading, s, fit) -> tuple[float, float]:
     """(rad, its standard error rad): the light's azimuth from the lobe around the
-    sweep's peak when that is precise enough, else from the whole turn."""
+    sweep's peak where the whole turn is measurably pulled off it, else from the whole
+    turn.
+
+    The whole turn is the less noisy of the two; the lobe is blind to light from
+    behind. So the lobe is taken when the two differ by more than the lobe's own noise
+    (the difference is then the whole turn's bias, not chance) and that noise is
+    within lobe_max_error_rad; near the detection floor, where they agree within the
+    noise, the whole turn is."""
     search = params.yaw_search
     lobe = fit_yaw_lobe(s.sweep_x_rad, s.sweep_v, reading.reading_noise_v,
                         search.sweep_bins)
-    if lobe.error_rad <= search.lobe_max_error_rad:
+    pulled = abs(wrap_angle(fit.angle_rad - lobe.angle_rad)) > lobe.error_rad
+    if pulled and lobe.error_rad <= search.lobe_max_error_rad:
         return lobe.angle_rad, lobe.error_rad
     return fit.angle_rad, _sweep_direction_error_rad(params, reading, s)
 

@@ -583,3 +583,33 @@ def test_after_a_jump_each_advance_flies_half_the_range_the_tilt_implies(range_m
     leg = _after_tilt_sweep(params, roles, jumped, obs)
     assert leg.phase == "advance"
     assert leg.leg_goal_m == pytest.approx(max(0.5 * range_m, h))
+
+
+def test_the_sweep_takes_the_lobe_only_where_the_whole_turn_is_pulled_off_it():
+    """A lit wall behind the drone pulls the whole turn's direction 8 deg off the bulb:
+    the heading is the lobe's. A faint lone lobe near the detection floor: the two
+    agree within the lobe's noise and the heading is the whole turn's, the less noisy."""
+    from aira_drake.guidance.light_estimates import fit_yaw_lobe, fit_yaw_sweep
+    from aira_drake.guidance.yaw_search import _sweep_heading
+
+    params = GuidanceParams()
+    roles = rig_roles(rigs.make_rig("aira"))
+    az = np.linspace(0.0, 2 * math.pi, 100, endpoint=False)
+    rng = np.random.default_rng(4)
+    bulb = math.radians(-160.0)
+    lobe = lambda centre: np.maximum(np.cos(az - centre), 0.0)  # noqa: E731
+    cases = {"pulled": DARK_V + 0.02 * lobe(bulb) + 0.006 * lobe(0.0),
+             "faint": DARK_V + 4 * NOISE_V * lobe(bulb)}
+    for name, clean in cases.items():
+        v = clean + rng.normal(0.0, NOISE_V, az.size)
+        state = replaced(photodiode_law.initial_guidance_state(params, roles, READING),
+                         sweep_x_rad=az, sweep_v=v)
+        whole = fit_yaw_sweep(az, v, params.yaw_search.sweep_bins)
+        fitted = fit_yaw_lobe(az, v, READING.reading_noise_v, params.yaw_search.sweep_bins)
+        heading, _ = _sweep_heading(params, READING, state, whole)
+        chosen = fitted.angle_rad if name == "pulled" else whole.angle_rad
+        assert wrap_angle(heading - chosen) == pytest.approx(0.0, abs=1e-12), name
+        if name == "pulled":
+            assert abs(wrap_angle(whole.angle_rad - bulb)) > math.radians(5.0)
+            assert abs(wrap_angle(heading - bulb)) < math.radians(0.5)
+    assert abs(wrap_angle(fitted.angle_rad - whole.angle_rad)) < fitted.error_rad
