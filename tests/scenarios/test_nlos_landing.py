@@ -33,11 +33,10 @@ def successes(results, tolerance_m=0.15):
     return sum(r.outcome == "landed" and r.landing_error_m < tolerance_m for r in results)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 13: on the realistic defaults 4 of 10 land; 6 crash at the entrance's south "
-    "edge after the sweep that follows the line-of-sight jump (docs/guidance.md, near "
-    "openings)"))
 def test_env2_entering_a_partially_open_space_lands_in_9_of_10():
+    # On the realistic defaults 4 of 10 landed until the sweep took its heading from
+    # the lobe (docs/guidance.md, "The lobe, not the whole turn"): the others crashed
+    # at the entrance's south edge.
     results = [run_episode(scenario(2, "north", s)) for s in SEEDS]
     assert successes(results) >= 9, [r.summary_line() for r in results]
 
