@@ -78,8 +78,8 @@ def fit_yaw_lobe(azimuth_rad, values_v, noise_rms_v: float, n_bins: int = 36,
     beyond an opening, by 5-10 deg towards the bright room behind the drone. The price
     is noise: a third of the samples and a narrower lever arm, against the lobe's full
     height where the whole turn's harmonic has half of it, give an error 1.13 times the
-    whole turn's for a lone lobe, so the law uses it where it is precise enough
-    (YawSearchParams.lobe_max_error_rad).
+    whole turn's for a lone lobe, so the law uses it only where the whole turn is
+    pulled off it by more than that noise (yaw_search._sweep_heading).
     """
     az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
     v = np.asarray(values_v, float)
