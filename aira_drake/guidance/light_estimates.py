@@ -37,6 +37,13 @@ class SweepFit:
     offset_v: float  # V, c (dark and ambient included)
 
 
+def _azimuth_bins(azimuth_rad, n_bins: int):
+    """(azimuths wrapped to [0, 2 pi), each sample's bin index, samples per bin)."""
+    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
+    return az, bins, np.bincount(bins, minlength=n_bins)
+
+
 def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:
     """Least-squares c + a cos(az - angle) over a yaw sweep, every azimuth bin weighted
     equally (so a sweep that lingers somewhere does not bias it).
@@ -45,12 +52,10 @@ def fit_yaw_sweep(azimuth_rad, values_v, n_bins: int = 36) -> SweepFit:
     it is the sweep's first Fourier harmonic, i.e. the ArPD vector sum of the virtual
     array the turning PD traces.
     """
-    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    az, bins, counts = _azimuth_bins(azimuth_rad, n_bins)
     v = np.asarray(values_v, float)
     if az.size < 3:
         return SweepFit(0.0, 0.0, float(v.mean()) if v.size else 0.0)
-    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
-    counts = np.bincount(bins, minlength=n_bins)
     sw = 1.0 / np.sqrt(counts[bins])
     A = np.column_stack([np.ones_like(az), np.cos(az), np.sin(az)])
     (c, ca, sa), *_ = np.linalg.lstsq(A * sw[:, None], v * sw, rcond=None)
@@ -81,12 +86,10 @@ def fit_yaw_lobe(azimuth_rad, values_v, noise_rms_v: float, n_bins: int = 36,
     whole turn's for a lone lobe, so the law uses it only where the whole turn is
     pulled off it by more than that noise (yaw_search._sweep_heading).
     """
-    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    az, bins, counts = _azimuth_bins(azimuth_rad, n_bins)
     v = np.asarray(values_v, float)
     if az.size < 3:
         return LobeFit(0.0, math.pi)
-    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
-    counts = np.bincount(bins, minlength=n_bins)
     sums = np.bincount(bins, weights=v, minlength=n_bins)
     seen = counts > 0
     means = np.where(seen, sums / np.maximum(counts, 1), -np.inf)
@@ -133,10 +136,8 @@ def sweep_background_v(azimuth_rad, values_v, n_bins: int = 36,
     diffuse light. The lower quartile of the azimuth-bin means lies in that half and,
     unlike the minimum, is not pulled down by the noise.
     """
-    az = np.mod(np.asarray(azimuth_rad, float), 2.0 * math.pi)
+    _, bins, counts = _azimuth_bins(azimuth_rad, n_bins)
     v = np.asarray(values_v, float)
-    bins = np.minimum((az / (2.0 * math.pi) * n_bins).astype(int), n_bins - 1)
-    counts = np.bincount(bins, minlength=n_bins)
     sums = np.bincount(bins, weights=v, minlength=n_bins)
     means = sums[counts > 0] / counts[counts > 0]
     return float(np.quantile(means, quantile))

@@ -74,7 +74,8 @@ def _sweep_heading(params, reading, s, fit) -> tuple[float, float]:
     pulled = abs(wrap_angle(fit.angle_rad - lobe.angle_rad)) > lobe.error_rad
     if pulled and lobe.error_rad <= search.lobe_max_error_rad:
         return lobe.angle_rad, lobe.error_rad
-    return fit.angle_rad, _sweep_direction_error_rad(params, reading, s)
+    return fit.angle_rad, sweep_direction_error_rad(fit, s.sweep_v.size,
+                                                    reading.reading_noise_v)
 
 
 def _heading_leg_m(params, direction_error_rad: float) -> float:

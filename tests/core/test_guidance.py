@@ -12,11 +12,13 @@ from aira_drake.guidance import photodiode_law, rigs
 from aira_drake.guidance.apriltag_law import APRILTAG_PHASES
 from aira_drake.guidance.descent import arpd_velocity_H
 from aira_drake.guidance.law_interface import GuidanceReport, law_phase_names
-from aira_drake.guidance.light_estimates import arpd_direction_H
+from aira_drake.guidance.light_estimates import (arpd_direction_H, fit_yaw_lobe,
+                                                 fit_yaw_sweep)
 from aira_drake.guidance.params import AdvanceParams, GuidanceParams
 from aira_drake.guidance.roles import rig_roles
 from aira_drake.guidance.advance import _advance_transition, edge_sidestep
 from aira_drake.guidance.tilt_sweep import _after_tilt_sweep
+from aira_drake.guidance.yaw_search import _sweep_heading
 from aira_drake.guidance.state import PHASES, Estimate, Observation, entered, replaced
 from aira_drake.sensing.photodiode import AdcParams, Opt101Params, reading_noise_rms_v
 from aira_drake.sensing.reading_constants import (SATURATION_MARGIN_V, ReadingConstants,
@@ -589,9 +591,6 @@ def test_the_sweep_takes_the_lobe_only_where_the_whole_turn_is_pulled_off_it():
     """A lit wall behind the drone pulls the whole turn's direction 8 deg off the bulb:
     the heading is the lobe's. A faint lone lobe near the detection floor: the two
     agree within the lobe's noise and the heading is the whole turn's, the less noisy."""
-    from aira_drake.guidance.light_estimates import fit_yaw_lobe, fit_yaw_sweep
-    from aira_drake.guidance.yaw_search import _sweep_heading
-
     params = GuidanceParams()
     roles = rig_roles(rigs.make_rig("aira"))
     az = np.linspace(0.0, 2 * math.pi, 100, endpoint=False)
