@@ -80,7 +80,7 @@ def fit_yaw_lobe(azimuth_rad, values_v, noise_rms_v: float, n_bins: int = 36,
     exactly the fitted cosine, and light arriving from more than 150 deg away from it
     (lit surfaces behind the drone) adds nothing to those readings. The whole turn's
     first harmonic (fit_yaw_sweep) counts that light too and is pulled towards it:
-    beyond an opening, by 5-10 deg towards the bright room behind the drone. The price
+    beyond an opening, by 4-10 deg towards the bright room behind the drone (env2, env4, env5). The price
     is noise: a third of the samples and a narrower lever arm, against the lobe's full
     height where the whole turn's harmonic has half of it, give an error 1.13 times the
     whole turn's for a lone lobe, so the law uses it only where the whole turn is

@@ -44,7 +44,7 @@ class YawSearchParams:
     max_turns: int = 3  # each turn costs 4 s; 3 turns cut the error by sqrt(3)
     # rad: the heading comes from the lobe around the sweep's peak (light_estimates.
     # fit_yaw_lobe, blind to lit surfaces behind the drone, which pull the whole turn's
-    # fit 5-10 deg off beyond an opening) when the whole turn differs from it by more
+    # fit 4-10 deg off beyond an opening) when the whole turn differs from it by more
     # than the lobe's standard error and that error is within this, i.e. as precise as
     # a sweep is asked to be; from the whole turn otherwise (faint light, where noise,
     # not bias, limits the heading; yaw_search._sweep_heading).
