@@ -4,8 +4,8 @@ What the guidance law (aira_drake/guidance/photodiode_law.py) reads off the phot
 
 - sweeps: ``fit_yaw_sweep`` (the light's azimuth from a PD turned through 360 deg, a
   virtual ArPD), ``fit_yaw_lobe`` (the same from the readings near the peak alone,
-  blind to light from behind), ``sweep_background_v`` (the level facing away from the light),
-  ``fit_tilt_sweep`` (the servo tilt that aims the PD at the light);
+  blind to light from behind), ``sweep_background_v`` (the level facing away from the
+  light), ``fit_tilt_sweep`` (the servo tilt that aims the PD at the light);
 - the approach: ``window_slope`` (d(level)/dt over a short window), ``tilt_rate_rad_s``
   (the tilt rate that keeps a PD aimed while the irradiance grows),
   ``best_tilt_from_ratio`` (the aim from the downward / motorized ratio);
@@ -80,8 +80,8 @@ def fit_yaw_lobe(azimuth_rad, values_v, noise_rms_v: float, n_bins: int = 36,
     exactly the fitted cosine, and light arriving from more than 150 deg away from it
     (lit surfaces behind the drone) adds nothing to those readings. The whole turn's
     first harmonic (fit_yaw_sweep) counts that light too and is pulled towards it:
-    beyond an opening, by 4-10 deg towards the bright room behind the drone (env2, env4, env5). The price
-    is noise: a third of the samples and a narrower lever arm, against the lobe's full
+    beyond an opening, by 4-10 deg towards the bright room behind the drone (env2,
+    env4, env5). The price is noise: a third of the samples and a narrower lever arm, against the lobe's full
     height where the whole turn's harmonic has half of it, give an error 1.13 times the
     whole turn's for a lone lobe, so the law uses it only where the whole turn is
     pulled off it by more than that noise (yaw_search._sweep_heading).
