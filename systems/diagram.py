@@ -114,54 +114,17 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     scene = scene if scene is not None else load_scenario_scene(scenario)
     geometry = geometry if geometry is not None else SceneGeometry.from_scene(scene)
     rig = rigs.make_rig(scenario.rig)
-    params = vehicle.vehicle_params(scenario.vehicle)
     emitters = emitters_lib.emitters_from_scene(scene)
     if not emitters and rig.law != "apriltag":
         raise ValueError(f"{scenario.scene_file}: the scene has no emitters to land on")
     validate_faults(scenario, num_emitters=len(emitters))
-    faults = scenario.faults
-    disturbances = scenario.disturbances
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddFlightPlant(builder, scenario.plant_time_step_s)
-    plant.set_name(PLANT)
-    AddSceneToPlant(plant, scene)
-    if rig.law == "apriltag" and scene.station is not None:
-        from systems.sensors.apriltag_camera import AddAprilTagToPlant
-
-        AddAprilTagToPlant(plant, scene.station)
-    motor_scales = disturbances_lib.motor_thrust_scales(disturbances.motor_thrust_spread,
-                                                        scenario.seed)
-    ground = (GroundSurfaces.from_station(floor_of(scene)[0], scene.station)
-              if disturbances.ground_effect else None)
-    quad = AddQuadrotor(builder, plant, params, motor_thrust_scales=motor_scales,
-                        ground_surfaces=ground)
-    plant.Finalize()
-    drone_state = plant.get_state_output_port(quad.model_instance)
-    gusts = disturbances.gusts + faults_lib.gusts_of(faults)
-    if gusts or disturbances_lib.has_wind(disturbances):
-        AddWindToQuadrotor(builder, plant, quad, disturbances.steady_wind_m_s, gusts,
-                           _AddTurbulence(builder, scenario)).set_name(WIND)
-    # The drone's own estimate (drifting velocity) feeds its controller and guidance;
-    # without drift it is the true state.
-    estimated_state = drone_state
-    if disturbances.velocity_drift_m_s_sqrt_s > 0.0:
-        estimator = builder.AddSystem(VelocityDriftEstimator(
-            disturbances.velocity_drift_m_s_sqrt_s, disturbances.drift_update_period_s))
-        estimator.set_name(ESTIMATOR)
-        drift_noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, 2,
-                                                     disturbances.drift_update_period_s))
-        drift_noise.set_name(ESTIMATOR_NOISE)
-        builder.Connect(drone_state, estimator.get_drone_state_input_port())
-        builder.Connect(drift_noise.get_output_port(0), estimator.get_noise_input_port())
-        estimated_state = estimator.get_estimated_state_output_port()
-    controller = AddFlightController(builder, quad, plant, params,
-                                     rate_hz=scenario.controller_rate_hz,
-                                     drone_state_port=estimated_state,
-                                     initial_integral=hover_trim_integral(
-                                         params, FlightControllerGains.for_vehicle(
-                                             params), motor_scales))
-    controller.set_name(CONTROLLER)
+    vehicle_parts = _AddVehicle(builder, scenario, scene,
+                                with_apriltag=rig.law == "apriltag")
+    plant, scene_graph, quad, controller = (vehicle_parts.plant, vehicle_parts.scene_graph,
+                                            vehicle_parts.quad, vehicle_parts.controller)
+    drone_state, estimated_state = vehicle_parts.drone_state, vehicle_parts.estimated_state
 
     if rig.law == "apriltag":  # the camera baseline: no bulb, no photodiodes
         from systems.guidance.apriltag_branch import AddAprilTagBranch
@@ -292,6 +255,85 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
 
     diagram = builder.Build()
     diagram.set_name("aira_landing")
+    return diagram
+
+
+@dataclasses.dataclass
+class VehicleParts:
+    """The vehicle's part of a Diagram being built (_AddVehicle)."""
+
+    plant: object  # MultibodyPlant, finalised
+    scene_graph: object
+    quad: object  # systems.plant.quadrotor.QuadrotorHandles
+    controller: object  # FlightController, its setpoint input unconnected
+    drone_state: object  # output port, the true free-body state
+    estimated_state: object  # output port, what the controller and guidance know
+
+
+def _AddVehicle(builder, scenario: Scenario, scene, *, with_apriltag: bool = False
+                ) -> VehicleParts:
+    """The scenario's vehicle with its imperfections: plant and room, propellers, motor
+    lag and mismatch, ground effect, wind and turbulence, the drifting velocity
+    estimate, and the flight controller fed by that estimate."""
+    faults = scenario.faults
+    disturbances = scenario.disturbances
+    params = vehicle.vehicle_params(scenario.vehicle)
+    plant, scene_graph = AddFlightPlant(builder, scenario.plant_time_step_s)
+    plant.set_name(PLANT)
+    AddSceneToPlant(plant, scene)
+    if with_apriltag and scene.station is not None:
+        from systems.sensors.apriltag_camera import AddAprilTagToPlant
+
+        AddAprilTagToPlant(plant, scene.station)
+    motor_scales = disturbances_lib.motor_thrust_scales(disturbances.motor_thrust_spread,
+                                                        scenario.seed)
+    ground = (GroundSurfaces.from_station(floor_of(scene)[0], scene.station)
+              if disturbances.ground_effect else None)
+    quad = AddQuadrotor(builder, plant, params, motor_thrust_scales=motor_scales,
+                        ground_surfaces=ground)
+    plant.Finalize()
+    drone_state = plant.get_state_output_port(quad.model_instance)
+    gusts = disturbances.gusts + faults_lib.gusts_of(faults)
+    if gusts or disturbances_lib.has_wind(disturbances):
+        AddWindToQuadrotor(builder, plant, quad, disturbances.steady_wind_m_s, gusts,
+                           _AddTurbulence(builder, scenario)).set_name(WIND)
+    # The drone's own estimate (drifting velocity) feeds its controller and guidance;
+    # without drift it is the true state.
+    estimated_state = drone_state
+    if disturbances.velocity_drift_m_s_sqrt_s > 0.0:
+        estimator = builder.AddSystem(VelocityDriftEstimator(
+            disturbances.velocity_drift_m_s_sqrt_s, disturbances.drift_update_period_s))
+        estimator.set_name(ESTIMATOR)
+        drift_noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, 2,
+                                                     disturbances.drift_update_period_s))
+        drift_noise.set_name(ESTIMATOR_NOISE)
+        builder.Connect(drone_state, estimator.get_drone_state_input_port())
+        builder.Connect(drift_noise.get_output_port(0), estimator.get_noise_input_port())
+        estimated_state = estimator.get_estimated_state_output_port()
+    controller = AddFlightController(builder, quad, plant, params,
+                                     rate_hz=scenario.controller_rate_hz,
+                                     drone_state_port=estimated_state,
+                                     initial_integral=hover_trim_integral(
+                                         params, FlightControllerGains.for_vehicle(
+                                             params), motor_scales))
+    controller.set_name(CONTROLLER)
+    return VehicleParts(plant, scene_graph, quad, controller, drone_state, estimated_state)
+
+
+def MakeVehicleDiagram(scenario: Scenario, *, scene=None):
+    """The scenario's vehicle alone (_AddVehicle): no light, sensors or guidance.
+
+    Exported ports: input "setpoint" (4) as FlightController's; output "drone_state"
+    (13). For benchmarks: the cost of the vehicle an episode flies.
+    """
+    validate_scenario(scenario)
+    scene = scene if scene is not None else load_scenario_scene(scenario)
+    builder = DiagramBuilder()
+    parts = _AddVehicle(builder, scenario, scene)
+    builder.ExportInput(parts.controller.get_setpoint_input_port(), "setpoint")
+    builder.ExportOutput(parts.drone_state, "drone_state")
+    diagram = builder.Build()
+    diagram.set_name("vehicle")
     return diagram
 
 

@@ -2,7 +2,13 @@
 
 1. Real-time factor of the default landing (scenes/scenarios/default_landing.yaml, the
    `make demo` scenario): median and range of simulated seconds per wall second over
-   the repeats, the simulation loop timed alone, set-up separately.
+   the repeats, the simulation loop timed alone, set-up separately. Beside it the
+   factor of the same scenario's vehicle alone (systems.diagram.MakeVehicleDiagram:
+   plant, motors, ground effect, wind, drifting estimate and controller, no light,
+   sensors or guidance) flown for as long as the episode, hovering at the start and
+   then descending to the floor at the descent speed; and their ratio, the share of
+   the time the vehicle would take by itself (1: the sensing chain costs nothing),
+   which depends much less on the machine's load than either factor.
 2. The same for an NLOS episode: the door scene (nlos_env4), AIRA rig, 3 reflection
    bounces.
 3. The camera baseline (rig apriltag: Drake-rendered 320 x 240 camera at 15 Hz, AprilTag
@@ -36,6 +42,7 @@ from aira_drake.paths import DEMO_SCENARIO_FILE, REPO_ROOT
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.loading import load_scene
+from systems.diagram import MakeVehicleDiagram
 from systems.run.batch import run_sweep
 from systems.run.episode_runner import run_episode
 
@@ -43,29 +50,78 @@ HALL_SCENE = REPO_ROOT / "scenes" / "los_hall.yaml"
 DOOR_SCENE = REPO_ROOT / "scenes" / "nlos_env4.yaml"
 
 
+def vehicle_alone_factor(scenario: Scenario, sim_time_s: float) -> float:
+    """Real-time factor of the scenario's vehicle alone (module docstring, 1) over
+    sim_time_s: hover at the start, then descend at the laws' descent speed so as to
+    reach the floor at the end (into ground effect and contact, as a landing does)."""
+    from pydrake.common import RandomGenerator
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.systems.analysis import Simulator
+
+    from aira_drake.scenario import load_scenario_scene, resolved_start
+
+    scene = load_scenario_scene(scenario)
+    diagram = MakeVehicleDiagram(scenario, scene=scene)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
+    plant = diagram.GetSubsystemByName("plant")
+    (body_index,) = plant.GetFloatingBaseBodies()
+    p_W0, yaw0 = resolved_start(scenario, scene)
+    plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(context),
+                          plant.get_body(body_index),
+                          RigidTransform(RotationMatrix.MakeZRotation(yaw0), p_W0))
+    setpoint = diagram.get_input_port(0)
+    setpoint.FixValue(context, np.zeros(4))
+    simulator.set_target_realtime_rate(0.0)
+    simulator.Initialize()
+    speed = scenario.guidance.descent.speed_m_s
+    descend_at = max(0.0, sim_time_s - float(p_W0[2]) / speed)
+    start = time.perf_counter()
+    simulator.AdvanceTo(descend_at)
+    setpoint.FixValue(context, np.array([0.0, 0.0, -speed, 0.0]))
+    simulator.AdvanceTo(sim_time_s)
+    return sim_time_s / (time.perf_counter() - start)
+
+
 def default_landing_scenario(seed: int) -> Scenario:
     """The `make demo` landing (AIRA rig, los_hall, 3 m away at 1.1 m) with a seed."""
     return dataclasses.replace(load_scenario(DEMO_SCENARIO_FILE), seed=seed)
 
 
+def nlos_episode_scenario(seed: int) -> Scenario:
+    return Scenario(scene_file=str(DOOR_SCENE), rig="aira", start_name="south", seed=seed,
+                    reflection_bounces=3, duration_s=150.0)
+
+
+def apriltag_landing_scenario(seed: int) -> Scenario:
+    return Scenario(scene_file=str(HALL_SCENE), rig="apriltag", start=[0.35, -0.2, 1.1],
+                    start_yaw_deg=40.0, seed=seed, duration_s=30.0)
+
+
 def bench_default_landing(repeats: int) -> dict:
-    runs = [run_episode(default_landing_scenario(seed=1 + i)) for i in range(repeats)]
-    return _episode_stats("default landing (aira, los_hall, 3 m, 1.1 m)", runs)
+    return _bench_episodes("default landing (aira, los_hall, 3 m, 1.1 m)",
+                           default_landing_scenario, repeats)
 
 
 def bench_nlos_episode(repeats: int) -> dict:
-    runs = [run_episode(Scenario(scene_file=str(DOOR_SCENE), rig="aira", start_name="south",
-                                 seed=1 + i, reflection_bounces=3, duration_s=150.0))
-            for i in range(repeats)]
-    return _episode_stats("NLOS episode (aira, nlos_env4 door, start south, 3 bounces)", runs)
+    return _bench_episodes("NLOS episode (aira, nlos_env4 door, start south, 3 bounces)",
+                           nlos_episode_scenario, repeats)
 
 
 def bench_apriltag_landing(repeats: int) -> dict:
-    runs = [run_episode(Scenario(scene_file=str(HALL_SCENE), rig="apriltag",
-                                 start=[0.35, -0.2, 1.1], start_yaw_deg=40.0, seed=1 + i,
-                                 duration_s=30.0))
-            for i in range(repeats)]
-    return _episode_stats("camera baseline (apriltag, los_hall, 0.4 m, 1.1 m)", runs)
+    return _bench_episodes("camera baseline (apriltag, los_hall, 0.4 m, 1.1 m)",
+                           apriltag_landing_scenario, repeats)
+
+
+def _bench_episodes(name, scenario_for_seed, repeats: int) -> dict:
+    """Episodes with seeds 1..repeats, each followed by its vehicle alone for as long."""
+    runs, vehicle_factors = [], []
+    for seed in range(1, repeats + 1):
+        scenario = scenario_for_seed(seed)
+        runs.append(run_episode(scenario))
+        vehicle_factors.append(vehicle_alone_factor(scenario, runs[-1].sim_time_s))
+    return _episode_stats(name, runs, vehicle_factors)
 
 
 def bench_reflections(scene_path=DOOR_SCENE, num_receivers: int = 30) -> dict:
@@ -143,8 +199,9 @@ def _children_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _episode_stats(name, runs) -> dict:
+def _episode_stats(name, runs, vehicle_factors) -> dict:
     factors = [r.real_time_factor for r in runs]
+    ratios = [f / v for f, v in zip(factors, vehicle_factors)]
     return {
         "name": name,
         "repeats": len(runs),
@@ -155,6 +212,11 @@ def _episode_stats(name, runs) -> dict:
         "real_time_factor_median": round(statistics.median(factors), 1),
         "real_time_factor_min": round(min(factors), 1),
         "real_time_factor_max": round(max(factors), 1),
+        "vehicle_alone_factor_median": round(statistics.median(vehicle_factors), 1),
+        # episode factor / vehicle-alone factor, per repeat (same seed, same length)
+        "ratio_to_vehicle_median": round(statistics.median(ratios), 3),
+        "ratio_to_vehicle_min": round(min(ratios), 3),
+        "ratio_to_vehicle_max": round(max(ratios), 3),
     }
 
 
@@ -173,7 +235,9 @@ def episode_line(r: dict) -> str:
     return (f"{r['name']}: {r['real_time_factor_median']}x real time (median of "
             f"{r['repeats']}, range {r['real_time_factor_min']}-"
             f"{r['real_time_factor_max']}), set-up {r['setup_time_s_median']} s, "
-            f"outcomes {r['outcomes']}")
+            f"outcomes {r['outcomes']}; vehicle alone {r['vehicle_alone_factor_median']}x, "
+            f"episode / vehicle {r['ratio_to_vehicle_median']} (range "
+            f"{r['ratio_to_vehicle_min']}-{r['ratio_to_vehicle_max']})")
 
 
 def reflections_line(r: dict) -> str:

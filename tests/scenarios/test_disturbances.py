@@ -198,3 +198,37 @@ def test_a_turbulent_episode_lands_and_still_air_leaves_the_wind_out():
     built = MakeLandingDiagram(still)
     assert not built.HasSubsystemNamed(names.TURBULENCE)
     assert not built.HasSubsystemNamed(names.WIND)
+
+
+def test_the_vehicle_alone_is_the_episodes_vehicle_without_the_sensing_chain():
+    """systems.diagram.MakeVehicleDiagram (the benchmarks' comparison): the landing
+    Diagram's vehicle subsystems, none of its light, sensors or guidance, and it flies."""
+    from pydrake.common import RandomGenerator
+    from pydrake.math import RigidTransform
+
+    from aira_drake.scenario import Scenario
+    from systems import diagram as names
+    from systems.diagram import MakeLandingDiagram, MakeVehicleDiagram
+
+    scenario = Scenario(seed=3)
+
+    def subsystems(diagram):
+        return {s.get_name() for s in diagram.GetSystems()}
+
+    vehicle, landing = MakeVehicleDiagram(scenario), MakeLandingDiagram(scenario)
+    assert {names.PLANT, names.CONTROLLER, names.WIND, names.TURBULENCE,
+            names.ESTIMATOR} <= subsystems(vehicle) < subsystems(landing)
+    for sensing in (names.TRANSPORT, names.PHOTODIODES, names.GUIDANCE, names.BULB):
+        assert sensing not in subsystems(vehicle)
+    simulator = Simulator(vehicle)
+    context = simulator.get_mutable_context()
+    vehicle.SetRandomContext(context, RandomGenerator(scenario.seed))
+    plant = vehicle.GetSubsystemByName(names.PLANT)
+    (body,) = plant.GetFloatingBaseBodies()
+    plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(context), plant.get_body(body),
+                          RigidTransform([0.0, 0.0, 1.0]))
+    vehicle.get_input_port(0).FixValue(context, [0.0, 0.0, 0.5, 0.0])  # climb, m/s
+    simulator.AdvanceTo(3.0)
+    x = vehicle.GetOutputPort("drone_state").Eval(context)
+    assert x[12] == pytest.approx(0.5, abs=0.05)  # vz, m/s: tracking the setpoint
+    assert 2.0 < x[6] < 2.5, x[6]  # 1 m + 0.5 m/s for 3 s, less the motors' lag
