@@ -124,6 +124,8 @@ def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
     """(new memory, (N,) V filtered readings) after the raw ADC readings `sample_v`;
     `reading`: the photodiodes' dark output and noise."""
     x = np.asarray(sample_v, float)
+    if len(x) <= _FEW_PHOTODIODES and (len(x) > 1 or len(memory.recent_v) <= 8):
+        return _filter_step_few(memory, x, params, reading)
     leaving_v, leaving_clean = memory.recent_v[0], memory.recent_clean[0]
     recent = np.vstack([memory.recent_v[1:], x])
     rolling_min = np.nanmin(recent, axis=0)
@@ -149,6 +151,83 @@ def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
     if params.delay_samples == 0:
         return new_memory, estimate
     return new_memory, _interpolated(recent, flags, before, params.delay_samples)
+
+
+# Up to this many photodiodes filter_step works sample by sample with Python floats: a
+# rig has 2-16, and numpy's fixed cost per operation on (6, 3) arrays (~5 us, some 50
+# of them) was most of the filter's time (250 us a step; this path ~35 us).
+_FEW_PHOTODIODES = 16
+
+
+def _filter_step_few(memory: FilterMemory, x: np.ndarray, params: ReadingFilterParams,
+                     reading: ReadingConstants) -> tuple[FilterMemory, np.ndarray]:
+    """filter_step with Python floats, photodiode by photodiode: the same operations in
+    the same order as the array path, so the same bits. numpy sums a column of a
+    (rows, N) array row by row from its first element; with N = 1 it sums pairwise
+    once there are 8 rows or more, so filter_step keeps the array path there."""
+    recent_v, recent_clean = memory.recent_v.tolist(), memory.recent_clean.tolist()
+    last_clean_v = memory.last_clean_v.tolist()
+    before_v = memory.before_window_v.tolist()
+    xs = x.tolist()
+    w = len(recent_v)
+    # Rows 1..W-1 of the old window are rows 0..W-2 of the new one; the sample is row W-1.
+    kept_v, kept_clean = recent_v[1:], recent_clean[1:]
+    tau0 = reading.lsb_v + params.noise_sigmas * reading.noise_rms_v
+    estimate, clean_out, rising_out, new_last, new_before = [], [], [], [], []
+    for p, xp in enumerate(xs):
+        column = [row[p] for row in kept_v]
+        flags = [row[p] for row in kept_clean]
+        first = math.isnan(last_clean_v[p])
+        last_clean = xp if first else last_clean_v[p]
+        expected = _trend_prediction_one(column, flags, last_clean)
+        rolling_min = min((v for v in column if not math.isnan(v)), default=xp)
+        rolling_min = min(rolling_min, xp)
+        tau = tau0 + params.relative_step * max(expected - reading.dark_v, 0.0)
+        clean = first or xp <= max(expected, rolling_min) + tau
+        rising = not clean and not any(flags)  # W flagged samples in a row: a rise
+        clean = clean or rising
+        estimate.append(xp if clean else min(max(expected, 0.0), xp))
+        clean_out.append(clean)
+        rising_out.append(rising)
+        new_last.append(xp if clean else last_clean)
+        leaving = recent_v[0][p]
+        new_before.append(leaving if recent_clean[0][p] and not math.isnan(leaving)
+                          else before_v[p])
+    flags_rows = [[f or r for f, r in zip(row, rising_out)] for row in kept_clean]
+    flags_rows.append(clean_out)
+    new_memory = FilterMemory(np.array(kept_v + [xs]), np.array(flags_rows, bool),
+                              np.array(new_last), np.array(new_before))
+    if params.delay_samples == 0:
+        return new_memory, np.array(estimate)
+    return new_memory, _interpolated(new_memory.recent_v, new_memory.recent_clean,
+                                     new_memory.before_window_v, params.delay_samples)
+
+
+def _trend_prediction_one(column: list, flags: list, last_clean_v: float) -> float:
+    """_trend_prediction for one photodiode: column, flags: the W - 1 samples before the
+    newest, oldest first (NaN before filled)."""
+    n = len(column)
+    weight = [1.0 if f else 0.0 for f in flags]
+    v = [0.0 if math.isnan(c) else c for c in column]
+    count = _column_sum(weight)
+    safe = max(count, 1.0)
+    t_mean = _column_sum([wk * k for k, wk in enumerate(weight)]) / safe
+    v_mean = _column_sum([wk * vk for wk, vk in zip(weight, v)]) / safe
+    dt = [k - t_mean for k in range(n)]
+    sxx = _column_sum([wk * (d * d) for wk, d in zip(weight, dt)])
+    sxy = _column_sum([wk * d * (vk - v_mean) for wk, d, vk in zip(weight, dt, v)])
+    if not (count >= 2 and sxx > 0):
+        return last_clean_v
+    return v_mean + sxy / sxx * (n - t_mean)
+
+
+def _column_sum(values: list) -> float:
+    """Summed from the first element on, as numpy reduces a column (sum() would start
+    from 0 and turn a -0.0 total into 0.0)."""
+    total = values[0]
+    for v in values[1:]:
+        total += v
+    return total
 
 
 def _interpolated(recent, flags, before, delay: int) -> np.ndarray:

@@ -4,7 +4,8 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from aira_drake import frames
-from aira_drake.vehicle.ground_effect import GroundSurfaces, rotor_thrust_ratios
+from aira_drake.vehicle.ground_effect import (CUT_OFF_RADII, GroundSurfaces,
+                                              rotor_thrust_ratios)
 
 
 class GroundEffect(LeafSystem):
@@ -35,6 +36,8 @@ class GroundEffect(LeafSystem):
         self._p_BR = np.asarray(p_BR, float).reshape(4, 3)
         self._radius = float(rotor_radius_m)
         self._surfaces = surfaces
+        self._reach_m = 1.000001 * float(np.linalg.norm(self._p_BR, axis=1).max()) + 1e-9
+        self._out_of_ground_effect_z = surfaces.highest_z_m() + CUT_OFF_RADII * self._radius
         self._state_port = self.DeclareVectorInputPort("drone_state", frames.STATE_SIZE)
         self._thrust_port = self.DeclareVectorInputPort("rotor_thrust", 4)
         self._thrust_out = self.DeclareVectorOutputPort(
@@ -56,7 +59,13 @@ class GroundEffect(LeafSystem):
         return self._ratio_out
 
     def _ratios(self, context) -> np.ndarray:
-        R_WB, p_WB, _, _ = frames.split_drone_state(self._state_port.Eval(context))
+        x = self._state_port.Eval(context)
+        # No rotor can be lower than the body's origin less the longest arm: above the
+        # cut-off by that much, all are out of ground effect (most of a flight), and the
+        # attitude is not needed. The margin covers the rounding of p_WB + R_WB p_BR.
+        if x[frames.POSITION][2] - self._reach_m >= self._out_of_ground_effect_z:
+            return np.ones(4)
+        R_WB, p_WB, _, _ = frames.split_drone_state(x)
         p_WR = p_WB + self._p_BR @ R_WB.T
         return rotor_thrust_ratios(self._surfaces, self._radius, p_WR)
 

@@ -79,6 +79,11 @@ from aira_drake.scene.geometry import SceneGeometry
 
 # Bump when the cache content or the method changes: old cache files are then ignored.
 CACHE_FORMAT_VERSION = TRANSPORT_VERSION
+# Models read from the cache in this process, by (file, key, mtime, size): a test run or
+# a sweep worker flies many episodes of one scene, and reading a file (decompressing
+# 60-150 MB) cost about 1 s of every episode's set-up. A few scenes' worth (~100 MB each).
+_LOADED: dict = {}
+_LOADED_MAX = 3
 
 
 def _unit(v):
@@ -226,6 +231,28 @@ class ReflectionModel:
     @classmethod
     def _load(cls, path, key, geometry, emitters, settings):
         try:
+            stat = path.stat()
+        except OSError:
+            return None
+        memo_key = (str(path), key, stat.st_mtime_ns, stat.st_size)
+        loaded = _LOADED.get(memo_key)
+        if loaded is None:
+            loaded = cls._read(path, key)
+            if loaded is None:
+                return None
+            _LOADED[memo_key] = loaded
+            while len(_LOADED) > _LOADED_MAX:
+                _LOADED.pop(next(iter(_LOADED)))
+        patches, incident, volume, build_seconds = loaded
+        return cls(geometry, emitters, settings, patches, incident, volume, build_seconds,
+                   True, key)
+
+    @staticmethod
+    def _read(path, key):
+        """(patches, incident, volume, build seconds) from a cache file, None when it is
+        unreadable or not for this key. Its arrays are made read-only: _load shares
+        them among the models of one process."""
+        try:
             with np.load(path, allow_pickle=False) as data:
                 if str(data["key"]) != key:
                     return None
@@ -235,10 +262,15 @@ class ReflectionModel:
                 volume = IrradianceVolume.from_arrays(
                     {k[len("volume_"):]: data[k] for k in data.files
                      if k.startswith("volume_")})
-                return cls(geometry, emitters, settings, patches, data["incident"],
-                           volume, float(data["build_seconds"]), True, key)
+                incident = data["incident"]
+                build_seconds = float(data["build_seconds"])
         except (OSError, KeyError, ValueError):
             return None  # unreadable or from another layout: rebuild
+        for array in (incident, *patches.__dict__.values(), *tree.__dict__.values(),
+                      *volume.to_arrays().values()):
+            if isinstance(array, np.ndarray):
+                array.flags.writeable = False
+        return patches, incident, volume, build_seconds
 
     # ------------------------------------------------------------------ queries
     def _scaled(self, per_emitter: np.ndarray, emitter_power_scale) -> np.ndarray:
