@@ -126,6 +126,12 @@ def filter_step(memory: FilterMemory, sample_v, params: ReadingFilterParams,
     x = np.asarray(sample_v, float)
     if len(x) <= _FEW_PHOTODIODES and (len(x) > 1 or len(memory.recent_v) <= 8):
         return _filter_step_few(memory, x, params, reading)
+    return _filter_step_arrays(memory, x, params, reading)
+
+
+def _filter_step_arrays(memory: FilterMemory, x: np.ndarray, params: ReadingFilterParams,
+                        reading: ReadingConstants) -> tuple[FilterMemory, np.ndarray]:
+    """filter_step on (N,) arrays at once."""
     leaving_v, leaving_clean = memory.recent_v[0], memory.recent_clean[0]
     recent = np.vstack([memory.recent_v[1:], x])
     rolling_min = np.nanmin(recent, axis=0)

@@ -131,3 +131,35 @@ def test_reading_filter_system_matches_the_core_step_by_step():
     corrected = pd_mismatch.corrected_readings_v(raw, calibration, DARK_V)
     expected = rf.filter_series(corrected, params, RATE_HZ, READING)
     assert np.array(outputs) == pytest.approx(expected, abs=1e-15)
+
+
+@pytest.mark.parametrize("num_photodiodes", [1, 3, 6])
+@pytest.mark.parametrize("burst_period_s", [0.1, 0.2])
+def test_the_few_photodiode_path_gives_the_array_paths_bits(num_photodiodes,
+                                                            burst_period_s):
+    """filter_step's Python-float path for a rig's few photodiodes and its array path
+    agree bit for bit (outputs and memory) over bursts, rises, noise, exact zeros and
+    every delay, so choosing either leaves an episode unchanged."""
+    params = rf.ReadingFilterParams(burst_period_s=burst_period_s)
+    w = rf.window_samples(params, RATE_HZ)
+    rng = np.random.default_rng(num_photodiodes)
+    n = num_photodiodes
+    light = 0.3 + np.cumsum(0.004 * rng.standard_normal((300, n)), axis=0)
+    light[100:140] = 0.0  # exact zeros: the sign of zero must survive the sums
+    bursts = rng.choice([0.0, 0.2], (300, n), p=[0.8, 0.2])
+    samples = np.round((light + bursts) / READING.lsb_v) * READING.lsb_v
+    for delay in range(w):
+        p = rf.ReadingFilterParams(burst_period_s=burst_period_s, delay_samples=delay)
+        few = arrays = rf.initial_memory(n, w)
+        for x in samples:
+            few, out_few = rf._filter_step_few(few, x, p, READING)
+            arrays, out_arrays = rf._filter_step_arrays(arrays, x, p, READING)
+            if n == 1 and w > 8:
+                # numpy sums a lone column pairwise from 8 rows on: filter_step keeps
+                # the array path there, and the two may differ in the last bit.
+                np.testing.assert_allclose(out_few, out_arrays, rtol=1e-12, atol=1e-15)
+                continue
+            assert out_few.tobytes() == out_arrays.tobytes()
+            for field in ("recent_v", "recent_clean", "last_clean_v", "before_window_v"):
+                a, b = getattr(few, field), getattr(arrays, field)
+                assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), field

@@ -6,6 +6,7 @@ Barry quadrature with occlusion, and the fast irradiance volume against the refe
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -669,6 +670,40 @@ def test_cache_round_trip_and_invalidation(tmp_path):
     np.testing.assert_array_equal(rebuilt.reflected_irradiance(p, n),
                                   first.reflected_irradiance(p, n))
 
+
+
+def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_only(
+        tmp_path, monkeypatch):
+    from aira_drake.light.emitters import emitters_from_scene
+    from aira_drake.light.reflections import model as model_lib
+
+    scene = dataclasses.replace(divided_room_scene(), boxes=[])
+    geometry = SceneGeometry.from_scene(scene)
+    sources = emitters_from_scene(scene)
+    settings = ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
+    ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path, scene_hash="a")
+    reads = []
+    real_read = ReflectionModel._read
+    monkeypatch.setattr(ReflectionModel, "_read", staticmethod(
+        lambda path, key: reads.append(path) or real_read(path, key)))
+    monkeypatch.setattr(model_lib, "_LOADED", {})
+    one, two = (ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                      scene_hash="a") for _ in range(2))
+    assert one.from_cache and two.from_cache and len(reads) == 1
+    assert two.incident_w_m2 is one.incident_w_m2 and two.volume is one.volume
+    with pytest.raises(ValueError):  # shared: nobody may change them in place
+        one.incident_w_m2[...] = 0.0
+    with pytest.raises(ValueError):
+        one.volume.probes[...] = 0.0
+    # A file written again (another build, another process) is read again.
+    path = next(tmp_path.glob(f"reflections-{one.cache_key[:32]}.npz"))
+    data = path.read_bytes()
+    path.unlink()
+    path.write_bytes(data)
+    os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 10**9))
+    three = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                  scene_hash="a")
+    assert three.from_cache and len(reads) == 2 and three.volume is not one.volume
 
 def test_settings_are_validated():
     with pytest.raises(ValueError):
