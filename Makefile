@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# pytest-xdist workers; each builds or reads the scenes' reflections it needs (a lock
+# makes a second builder of one scene wait for the first) and holds them, a few GB.
+TEST_WORKERS ?= 2
 
 .PHONY: demo test bench paper paper-quick clean-venv
 
@@ -18,7 +21,7 @@ demo: $(STAMP)
 	$(PY) scripts/demo.py
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP)
 	$(PY) scripts/bench.py
