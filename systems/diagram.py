@@ -1,6 +1,7 @@
 """The landing Diagram: quadrotor, bulb, light transport, sensors, servo and guidance."""
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.common import RandomDistribution
@@ -120,11 +121,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     validate_faults(scenario, num_emitters=len(emitters))
 
     builder = DiagramBuilder()
-    vehicle_parts = _AddVehicle(builder, scenario, scene,
-                                with_apriltag=rig.law == "apriltag")
-    plant, scene_graph, quad, controller = (vehicle_parts.plant, vehicle_parts.scene_graph,
-                                            vehicle_parts.quad, vehicle_parts.controller)
-    drone_state, estimated_state = vehicle_parts.drone_state, vehicle_parts.estimated_state
+    plant, scene_graph, quad, controller, drone_state, estimated_state = _AddVehicle(
+        builder, scenario, scene, with_apriltag=rig.law == "apriltag")
 
     if rig.law == "apriltag":  # the camera baseline: no bulb, no photodiodes
         from systems.guidance.apriltag_branch import AddAprilTagBranch
@@ -258,8 +256,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     return diagram
 
 
-@dataclasses.dataclass
-class VehicleParts:
+class VehicleParts(NamedTuple):
     """The vehicle's part of a Diagram being built (_AddVehicle)."""
 
     plant: object  # MultibodyPlant, finalised

@@ -52,6 +52,26 @@ def test_high_up_the_thrust_passes_unchanged():
     np.testing.assert_array_equal(out, 0.11)
 
 
+
+def test_the_shortcut_above_the_cut_off_gives_what_the_rotors_own_heights_give():
+    """GroundEffect skips the attitude when the body is high enough that no rotor can be
+    in ground effect; around that height, at any attitude, its ratios are exactly those
+    of the rotors' own positions."""
+    from aira_drake.vehicle.ground_effect import CUT_OFF_RADII, rotor_thrust_ratios
+
+    p_BR = rotor_hubs_B(PALM)
+    system = GroundEffect(p_BR, R, FLOOR)
+    reach = np.linalg.norm(p_BR, axis=1).max()
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        z_B = CUT_OFF_RADII * R + reach * rng.uniform(-1.5, 1.5)
+        rpy = rng.uniform(-1.2, 1.2, 3)
+        x = drone_state([0.1, 0.2, z_B], rpy)
+        _, ratio = evaluate(system, x, np.ones(4))
+        R_WB, p_WB, _, _ = frames.split_drone_state(x)
+        expected = rotor_thrust_ratios(FLOOR, R, p_WB + p_BR @ R_WB.T)
+        assert ratio.tobytes() == np.asarray(expected, float).tobytes()
+
 def test_rolled_the_lower_rotors_lift_more():
     system = GroundEffect(rotor_hubs_B(PALM), R, FLOOR)
     # Roll +x by 0.3 rad: +y (left) rotors 1 and 2 rise, the right ones 0 and 3 sink.
