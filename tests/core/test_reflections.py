@@ -704,6 +704,22 @@ def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_
     three = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
                                   scene_hash="a")
     assert three.from_cache and len(reads) == 2 and three.volume is not one.volume
+    # A compressed file, as the cache was written before, is read and rewritten stored.
+    import zipfile
+
+    with np.load(path) as stored:
+        np.savez_compressed(path, **{k: stored[k] for k in stored.files})
+    assert {i.compress_type for i in zipfile.ZipFile(path).infolist()} == {
+        zipfile.ZIP_DEFLATED}
+    four = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                 scene_hash="a")
+    assert four.from_cache and len(reads) == 3
+    assert {i.compress_type for i in zipfile.ZipFile(path).infolist()} == {
+        zipfile.ZIP_STORED}
+    np.testing.assert_array_equal(four.incident_w_m2, one.incident_w_m2)
+    five = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
+                                 scene_hash="a")
+    assert len(reads) == 3 and five.volume is four.volume  # the rewrite is remembered
 
 def test_settings_are_validated():
     with pytest.raises(ValueError):

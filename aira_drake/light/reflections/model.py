@@ -86,6 +86,18 @@ _LOADED: dict = {}
 _LOADED_MAX = 3
 
 
+def _compressed(path: Path) -> bool:
+    """Whether any array in the .npz file at path is stored compressed."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return any(info.compress_type != zipfile.ZIP_STORED
+                       for info in archive.infolist())
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
 def _unit(v):
     v = np.asarray(v, float).reshape(-1, 3)
     return v / np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
@@ -225,7 +237,9 @@ class ReflectionModel:
                   "build_seconds": np.array(self.build_seconds)}
         arrays.update({f"tree_{k}": v for k, v in self.patches.tree.to_arrays().items()})
         arrays.update({f"volume_{k}": v for k, v in self.volume.to_arrays().items()})
-        np.savez_compressed(tmp, **arrays)
+        # Uncompressed: compression saved ~20 % of the disk and quadrupled the reading
+        # time (los_hall, 91 MB: ~3 s compressed against ~0.7 s, on a busy machine).
+        np.savez(tmp, **arrays)
         tmp.replace(path)  # atomic: a reader never sees a half-written file
 
     @classmethod
@@ -236,16 +250,28 @@ class ReflectionModel:
             return None
         memo_key = (str(path), key, stat.st_mtime_ns, stat.st_size)
         loaded = _LOADED.get(memo_key)
+        rewrite = False
         if loaded is None:
             loaded = cls._read(path, key)
             if loaded is None:
                 return None
+            # Written before the cache went uncompressed: rewrite it, once.
+            rewrite = _compressed(path)
+        patches, incident, volume, build_seconds = loaded
+        model = cls(geometry, emitters, settings, patches, incident, volume, build_seconds,
+                    True, key)
+        if rewrite:
+            try:
+                model._save(path)
+                stat = path.stat()
+                memo_key = (str(path), key, stat.st_mtime_ns, stat.st_size)
+            except OSError:
+                pass  # a read-only cache still works, only slower to read
+        if memo_key not in _LOADED:
             _LOADED[memo_key] = loaded
             while len(_LOADED) > _LOADED_MAX:
                 _LOADED.pop(next(iter(_LOADED)))
-        patches, incident, volume, build_seconds = loaded
-        return cls(geometry, emitters, settings, patches, incident, volume, build_seconds,
-                   True, key)
+        return model
 
     @staticmethod
     def _read(path, key):
