@@ -4,7 +4,8 @@
 
 The batch throughput (an 18-episode LOS sweep on 1 and 2 worker processes) runs
 first, on every core the process may use; `--sweep-only` runs just it. Then the real-time
-factor of the default landing, an NLOS episode and the camera baseline, and the
+factor of the default landing, an NLOS episode and the camera baseline, each beside
+that of its own vehicle alone (no light, sensors or guidance) and their ratio, and the
 reflections' precomputation and gather error, pinned to one core.
 """
 
