@@ -160,8 +160,8 @@ def _filter_step_arrays(memory: FilterMemory, x: np.ndarray, params: ReadingFilt
 
 
 # Up to this many photodiodes filter_step works sample by sample with Python floats: a
-# rig has 2-16, and numpy's fixed cost per operation on (6, 3) arrays (~5 us, some 50
-# of them) was most of the filter's time (250 us a step; this path ~35 us).
+# rig has 2-16, and numpy's fixed cost per operation on (6, 3) arrays (a few us, some 50
+# of them) was most of the filter's time (234 us a step alone; this path 70 us).
 _FEW_PHOTODIODES = 16
 
 
@@ -175,7 +175,6 @@ def _filter_step_few(memory: FilterMemory, x: np.ndarray, params: ReadingFilterP
     last_clean_v = memory.last_clean_v.tolist()
     before_v = memory.before_window_v.tolist()
     xs = x.tolist()
-    w = len(recent_v)
     # Rows 1..W-1 of the old window are rows 0..W-2 of the new one; the sample is row W-1.
     kept_v, kept_clean = recent_v[1:], recent_clean[1:]
     tau0 = reading.lsb_v + params.noise_sigmas * reading.noise_rms_v
