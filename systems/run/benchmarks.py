@@ -42,7 +42,7 @@ from aira_drake.paths import DEMO_SCENARIO_FILE, REPO_ROOT
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scene.loading import load_scene
-from systems.diagram import MakeVehicleDiagram
+from systems.diagram import PLANT, MakeVehicleDiagram
 from systems.run.batch import run_sweep
 from systems.run.episode_runner import run_episode
 
@@ -65,7 +65,7 @@ def vehicle_alone_factor(scenario: Scenario, sim_time_s: float) -> float:
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
-    plant = diagram.GetSubsystemByName("plant")
+    plant = diagram.GetSubsystemByName(PLANT)
     (body_index,) = plant.GetFloatingBaseBodies()
     p_W0, yaw0 = resolved_start(scenario, scene)
     plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(context),
