@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import numbers
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,11 @@ from aira_drake.scene.loading import load_scene
 from aira_drake.scene.placement import point_inside_box, start_pose
 from aira_drake.typed_yaml import SceneError, load_typed_yaml
 from aira_drake.sensing.servo import ServoParams
+
+# Episode seeds lie in [0, SEED_LIMIT): numpy's SeedSequence refuses a negative one, and
+# Drake's RandomGenerator (a std::mt19937) keeps only the low 32 bits, so 2^32 would
+# repeat the noise of seed 0.
+SEED_LIMIT = 2**32
 
 
 @dataclasses.dataclass
@@ -94,6 +100,14 @@ class Scenario:
     faults: list[Fault] = dataclasses.field(default_factory=list)
 
 
+def seed_problem(seed) -> str:
+    """What is wrong with an episode seed; "" when it can be used."""
+    integral = isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
+    if not integral or not 0 <= seed < SEED_LIMIT:
+        return f"expected an integer in 0 .. {SEED_LIMIT - 1}, got {seed!r}"
+    return ""
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Reads a scenario file; its scene_file is resolved relative to the file."""
     file = Path(path)
@@ -116,6 +130,8 @@ def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
         rigs.make_rig(scenario.rig)
     except ValueError as e:
         raise SceneError(file, "rig", str(e)) from None
+    if problem := seed_problem(scenario.seed):
+        raise SceneError(file, "seed", problem)
     if len(scenario.start) != 3 or not np.all(np.isfinite(scenario.start)):
         raise SceneError(file, "start", f"expected [x, y, z] in m, got {scenario.start}")
     for name in ("duration_s", "plant_time_step_s", "controller_rate_hz",

@@ -31,7 +31,7 @@ def parse_args(argv=None):
 
 
 def scenario_from_args(args):
-    from aira_drake.scenario import Scenario, load_scenario
+    from aira_drake.scenario import Scenario, load_scenario, seed_problem
 
     scenario = load_scenario(args.scenario) if args.scenario else Scenario()
     if args.scene:
@@ -55,6 +55,8 @@ def scenario_from_args(args):
     if args.yaw is not None:
         scenario.start_yaw_deg = args.yaw
     if args.seed is not None:
+        if problem := seed_problem(args.seed):
+            raise SceneError("--seed", "seed", problem)
         scenario.seed = args.seed
     if args.duration is not None:
         scenario.duration_s = args.duration

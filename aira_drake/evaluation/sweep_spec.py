@@ -23,7 +23,8 @@ from pathlib import Path
 from aira_drake.guidance import rigs
 from aira_drake.light.reflections.settings import (
     TRANSPORT_VERSION as REFLECTION_TRANSPORT_VERSION)
-from aira_drake.scenario import Scenario, load_scenario, resolved_start, validate_scenario
+from aira_drake.scenario import (Scenario, load_scenario, resolved_start, seed_problem,
+                                 validate_scenario)
 from aira_drake.scene.loading import load_scene
 from aira_drake.scene.placement import start_pose
 from aira_drake.scene.schema import PAPER_SOURCE_NAMES
@@ -232,6 +233,9 @@ def _check_axes(spec: SweepSpec, source) -> None:
         raise SceneError(source, "seeds", f"need at least 1 replicate, got {spec.seeds}")
     if spec.episode_seeds and spec.seeds != 1:
         raise SceneError(source, "episode_seeds", "give seeds or episode_seeds, not both")
+    for i, seed in enumerate(spec.episode_seeds):
+        if problem := seed_problem(seed):
+            raise SceneError(source, f"episode_seeds[{i}]", problem)
 
 
 def _starts(spec, base, scene, scene_file, source) -> list:

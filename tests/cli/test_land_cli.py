@@ -45,3 +45,17 @@ def test_land_bad_input_is_one_clear_message():
     assert "Traceback" not in proc.stderr
     proc = run_script("scripts/land.py", "--rig", "arpd1")
     assert proc.returncode == 2 and "rig" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def assert_one_error_line(proc, *words):
+    """Exit status 2 and stderr one line `error: ...` holding `words`, no traceback."""
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: "), proc.stderr
+    for w in words:
+        assert w in lines[0], proc.stderr
+
+
+def test_land_refuses_a_negative_seed_in_one_line():
+    proc = run_script("scripts/land.py", "--seed", "-3")
+    assert_one_error_line(proc, "--seed", "0 .. 4294967295", "-3")

@@ -117,6 +117,7 @@ def test_direct_light_rows_keep_their_keys_and_the_reflecting_default_gets_new_o
     ("start_names: [three_m, nowhere]", "start_names[1]", "no start 'nowhere'"),
     ("light_sources: [laser]", "light_sources[0]", "vcsel_lens1"),
     ("seeds: 0", "seeds", "at least 1"),
+    ("episode_seeds: [1, -2]", "episode_seeds[1]", "0 .. 4294967295"),
     ("rig: [aira]", "rig", "unknown key"),
     ("scenes: [missing.yaml]", "scenes[0]", "file not found"),
     ("scenario: {rig: xyz}", "scenario.rig", "xyz"),

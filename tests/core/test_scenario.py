@@ -40,6 +40,8 @@ def test_nested_parameters_can_be_overridden(tmp_path):
     ("rig: arpd1\n", "rig", "unknown rig"),
     ("vehicle: blimp\n", "vehicle", "blimp"),
     ("seed: 1.5\n", "seed", "integer"),
+    ("seed: -3\n", "seed", "0 .. 4294967295"),  # numpy's SeedSequence refuses it
+    ("seed: 4294967296\n", "seed", "0 .. 4294967295"),  # Drake's would repeat seed 0
     ("duration_s: -3\n", "duration_s", "> 0"),
     ("start: [1, 2]\n", "start", "[x, y, z]"),
     ("adc: {bitz: 3}\n", "adc.bitz", "unknown key"),
