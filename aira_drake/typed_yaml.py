@@ -152,7 +152,7 @@ def load_typed_yaml(file: Path, schema):
         raw = yaml.load(text, Loader=_TagKeepingLoader)
     except yaml.YAMLError as e:
         raise SceneError(file, "", f"not valid YAML: {e}") from None
-    if raw is None:
-        raw = {}
+    if raw is None:  # empty, or comments only: every field at its default
+        raw, text = {}, "{}"
     check_yaml_tree(raw, schema, "", file)
     return yaml_load_typed(schema=schema, data=text)

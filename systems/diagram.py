@@ -29,6 +29,7 @@ from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  validate_faults, validate_scenario)
 from aira_drake.scene.loading import scene_content_hash
 from aira_drake.scene.schema import RoomReflectance
+from aira_drake.typed_yaml import SceneError
 from systems.light.altimeter import AltimeterStrayLight
 from systems.light.bulb import Bulb
 from systems.guidance.faults import EmitterFaults, IrradianceFaults, ReadingFaults, ServoFaultGate
@@ -117,7 +118,8 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     rig = rigs.make_rig(scenario.rig)
     emitters = emitters_lib.emitters_from_scene(scene)
     if not emitters and rig.law != "apriltag":
-        raise ValueError(f"{scenario.scene_file}: the scene has no emitters to land on")
+        raise SceneError(scenario.scene_file, "emitters", "the scene has no emitters to "
+                         "land on")
     validate_faults(scenario, num_emitters=len(emitters))
 
     builder = DiagramBuilder()

@@ -59,3 +59,10 @@ def assert_one_error_line(proc, *words):
 def test_land_refuses_a_negative_seed_in_one_line():
     proc = run_script("scripts/land.py", "--seed", "-3")
     assert_one_error_line(proc, "--seed", "0 .. 4294967295", "-3")
+
+
+def test_land_refuses_an_empty_scene_file_in_one_line(tmp_path):
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    proc = run_script("scripts/land.py", "--scene", str(empty), "--reflections", "0")
+    assert_one_error_line(proc, str(empty), "emitters", "no emitters to land on")

@@ -39,6 +39,16 @@ def test_good_variant_of_the_test_scene_loads(tmp_path):
     assert scene.room.max == [3, 3, 3] and len(scene.emitters) == 1
 
 
+@pytest.mark.parametrize("text", ["", "# a comment only\n", "---\n", "~\n"])
+def test_an_empty_scene_file_is_the_empty_scene(tmp_path, text):
+    # Drake's yaml_load_typed reads an empty text as "no data" and opens a file named
+    # None instead: the empty document must reach it as {}.
+    f = tmp_path / "empty.yaml"
+    f.write_text(text)
+    scene = load_scene(f)
+    assert scene.room is None and scene.emitters == [] and scene.station is None
+
+
 def test_unknown_key(tmp_path):
     expect_error(tmp_path, "room: {min: [-3, -3, 0], max: [3, 3, 3], colour: red}\n",
                  "room.colour", "unknown key 'colour'", "reflectance")
