@@ -3,9 +3,9 @@
 :func:`load_scene` reads the YAML into :class:`aira_drake.scene.schema.Scene` through
 :func:`aira_drake.typed_yaml.load_typed_yaml` (which names the key path of a wrong type
 or an unknown key), then checks what the types cannot say (lengths of vectors, ranges,
-emitters inside the room and outside the obstacles, mesh files that exist). Bad input
-ends in one :class:`aira_drake.typed_yaml.SceneError` naming the file, the key path and
-what was expected.
+emitters inside the room and outside the obstacles, mesh files that exist and read as
+meshes). Bad input ends in one :class:`aira_drake.typed_yaml.SceneError` naming the file,
+the key path and what was expected.
 """
 
 import hashlib
@@ -27,6 +27,20 @@ def _require_len(values, n, file, path):
 def _require_reflectance(r, file, path):
     if not 0.0 <= r <= 1.0:
         raise SceneError(file, path, f"reflectance must lie in [0, 1], got {r}")
+
+
+def _read_mesh(mesh, file, path):
+    """The mesh obstacle's posed trimesh; SceneError when its file is not a mesh."""
+    try:
+        solid = load_mesh_obstacle(mesh)
+    except Exception as e:  # noqa: BLE001  (trimesh raises whatever its parser raises)
+        reason = (str(e).splitlines() or [type(e).__name__])[0][:160]
+        raise SceneError(file, path, f"mesh file '{mesh.file}' could not be read as a mesh "
+                         f"(trimesh: {reason})") from None
+    if len(getattr(solid, "faces", ())) == 0:
+        raise SceneError(file, path, f"mesh file '{mesh.file}' could not be read as a mesh: "
+                         "it holds no triangles")
+    return solid
 
 
 def _validate_pattern(pattern, file, path):
@@ -106,6 +120,7 @@ def _validate(scene: Scene, file: Path) -> None:
         if min(box.size) <= 0:
             raise SceneError(file, f"boxes[{i}].size", f"sizes must be > 0, got {box.size}")
         _require_reflectance(box.reflectance, file, f"boxes[{i}].reflectance")
+    solids = []  # the meshes' trimeshes, read once
     for i, mesh in enumerate(scene.meshes):
         _require_len(mesh.position, 3, file, f"meshes[{i}].position")
         _require_len(mesh.rpy_deg, 3, file, f"meshes[{i}].rpy_deg")
@@ -117,6 +132,7 @@ def _validate(scene: Scene, file: Path) -> None:
             raise SceneError(file, f"meshes[{i}].file", f"mesh file '{mesh.file}' not found "
                              f"(paths are relative to the scene file)")
         mesh.file = str(resolved)
+        solids.append(_read_mesh(mesh, file, f"meshes[{i}].file"))
     for i, emitter in enumerate(scene.emitters):
         path = f"emitters[{i}]"
         _require_len(emitter.position, 3, file, f"{path}.position")
@@ -137,8 +153,7 @@ def _validate(scene: Scene, file: Path) -> None:
             if point_inside_box(box, p):
                 raise SceneError(file, f"{path}.position", f"emitter at {p.tolist()} lies "
                                  f"inside obstacle boxes[{j}]")
-        for j, mesh in enumerate(scene.meshes):
-            solid = load_mesh_obstacle(mesh)
+        for j, solid in enumerate(solids):
             if solid.is_watertight and bool(solid.contains(p[None, :])[0]):
                 raise SceneError(file, f"{path}.position", f"emitter at {p.tolist()} lies "
                                  f"inside obstacle meshes[{j}]")

@@ -66,3 +66,14 @@ def test_land_refuses_an_empty_scene_file_in_one_line(tmp_path):
     empty.write_text("")
     proc = run_script("scripts/land.py", "--scene", str(empty), "--reflections", "0")
     assert_one_error_line(proc, str(empty), "emitters", "no emitters to land on")
+
+
+def test_land_refuses_a_scene_whose_mesh_is_not_a_mesh_in_one_line(tmp_path):
+    junk = tmp_path / "chair.obj"
+    junk.write_bytes(bytes(range(256)) * 16)  # not UTF-8 text, not any mesh format
+    scene = tmp_path / "scene.yaml"
+    scene.write_text((REPO / "scenes" / "los_hall.yaml").read_text()
+                     + "meshes:\n  - {file: chair.obj, position: [5, 5, 0.5]}\n")
+    proc = run_script("scripts/land.py", "--scene", str(scene), "--reflections", "0")
+    assert_one_error_line(proc, str(scene), "meshes[0].file", str(junk),
+                          "could not be read as a mesh")

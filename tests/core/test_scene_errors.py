@@ -103,6 +103,22 @@ def test_missing_mesh_file(tmp_path):
     expect_error(tmp_path, text, "meshes[0].file", "no_such_chair.obj", "not found")
 
 
+@pytest.mark.parametrize("name", ["junk.obj", "junk.stl", "junk.ply", "junk.glb", "junk"])
+def test_a_mesh_file_of_random_bytes(tmp_path, name):
+    # trimesh's text formats fail on non-UTF-8 bytes needing charset_normalizer, which
+    # is not installed; the binary ones on their headers: either is one SceneError.
+    (tmp_path / name).write_bytes(np.random.default_rng(0).bytes(4096))
+    text = ROOM + EMITTER + f"meshes:\n  - {{file: {name}, position: [1, 0, 0.2]}}\n"
+    expect_error(tmp_path, text, "meshes[0].file", str(tmp_path / name),
+                 "could not be read as a mesh")
+
+
+def test_a_mesh_file_without_triangles(tmp_path):
+    (tmp_path / "empty.obj").write_text("# no faces\n")
+    text = ROOM + "meshes:\n  - {file: empty.obj}\n"
+    expect_error(tmp_path, text, "meshes[0].file", "empty.obj", "no triangles")
+
+
 def test_emitter_inside_box(tmp_path):
     text = ROOM + EMITTER + "boxes:\n  - {center: [0, 0, 0.5], size: [1, 1, 1]}\n"
     expect_error(tmp_path, text, "emitters[0].position", "inside obstacle boxes[0]")
