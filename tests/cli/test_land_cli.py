@@ -77,3 +77,15 @@ def test_land_refuses_a_scene_whose_mesh_is_not_a_mesh_in_one_line(tmp_path):
     proc = run_script("scripts/land.py", "--scene", str(scene), "--reflections", "0")
     assert_one_error_line(proc, str(scene), "meshes[0].file", str(junk),
                           "could not be read as a mesh")
+
+
+def test_land_refuses_an_output_path_it_cannot_write_before_flying(tmp_path):
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("a regular file\n")
+    out_json = a_file / "runs" / "ep.json"
+    proc = run_script("scripts/land.py", "--json", str(out_json))
+    assert_one_error_line(proc, "--json", str(out_json), f"{a_file} is a file")
+    assert proc.stdout == ""  # refused before the episode, not after it
+    proc = run_script("scripts/land.py", "--plot", str(tmp_path))
+    assert_one_error_line(proc, "--plot", "is a directory")
+    assert a_file.read_text() == "a regular file\n"
