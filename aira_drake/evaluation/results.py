@@ -6,7 +6,9 @@ newline, followed by flush and fsync, so a row is either complete on disk or is 
 unterminated tail. Only newline-terminated lines count as rows; an unterminated tail
 (a kill during the write) is ignored by readers and cut off, and only it, before the
 next append. Rows are never rewritten or reordered, so a finished episode is never lost.
-A lock (``flock``) keeps two runs from appending to the same file at once.
+A lock (``flock``) keeps two runs from appending to the same file at once. A file that
+is neither empty nor begun by a results header (another program's file, another
+version's sweep) is refused, and neither cut nor appended to.
 
 Columns (COLUMNS): the episode key, its parameters, and the EpisodeResult fields
 (aira_drake.evaluation.episode); lists are JSON strings, a missing value (no touchdown: no landing
@@ -48,6 +50,7 @@ RESULT_COLUMNS = (
     "phases",  # JSON [[t, phase], ...]
 )
 COLUMNS = PARAMETER_COLUMNS + RESULT_COLUMNS
+HEADER_LINE = ",".join(COLUMNS) + "\n"
 
 INT_COLUMNS = frozenset({"replicate", "seed", "reflection_bounces", "los_jumps"})
 FLOAT_COLUMNS = frozenset({
@@ -58,7 +61,8 @@ JSON_COLUMNS = frozenset({"crash_point_m", "los_jumps_s", "phases"})
 
 
 class ResultsFileError(ValueError):
-    """A results file that cannot be appended to (another sweep's columns, locked)."""
+    """A results file that cannot be read or appended to (not a results file, another
+    version's columns, locked)."""
 
 
 def result_columns(result: dict) -> dict:
@@ -119,22 +123,50 @@ def _complete_lines(text: str) -> list[str]:
 
 
 def _parse_rows(path: Path) -> tuple[list[str] | None, list[dict]]:
-    """(header or None, typed rows) of the complete lines; malformed lines skipped."""
+    """(header or None, typed rows) of the complete lines; malformed lines skipped.
+    ResultsFileError for a file that is not CSV text."""
     if not path.is_file():
         return None, []
-    lines = _complete_lines(path.read_text())
-    if not lines:
-        return None, []
-    header = next(csv.reader([lines[0]]))
-    rows = []
-    for fields in csv.reader(lines[1:]):
-        if len(fields) != len(header):
-            continue
-        try:
-            rows.append({n: _field_value(n, t) for n, t in zip(header, fields)})
-        except (ValueError, json.JSONDecodeError):
-            continue
+    data = path.read_bytes()
+    try:  # the complete lines only: a kill may have cut a character of the tail
+        lines = _complete_lines(data[:data.rfind(b"\n") + 1].decode())
+        if not lines:
+            return None, []
+        header = next(csv.reader([lines[0]]))
+        rows = []
+        for fields in csv.reader(lines[1:]):
+            if len(fields) != len(header):
+                continue
+            try:
+                rows.append({n: _field_value(n, t) for n, t in zip(header, fields)})
+            except (ValueError, json.JSONDecodeError):
+                continue
+    except UnicodeDecodeError:
+        raise ResultsFileError(f"{path}: {_NOT_RESULTS} (not UTF-8 text); write to a new "
+                               "file") from None
+    except csv.Error as e:
+        raise ResultsFileError(f"{path}: {_NOT_RESULTS} (not CSV: {e}); write to a new "
+                               "file") from None
     return header, rows
+
+
+_NOT_RESULTS = "not a sweep's results file, left as it is"
+
+
+def _check_is_results_file(path: Path, header: list[str] | None) -> None:
+    """ResultsFileError unless `path` is empty, a results file of this version, or a
+    half-written header line (a kill during the first write)."""
+    if header is None:
+        foreign = path.is_file() and not HEADER_LINE.encode().startswith(path.read_bytes())
+    else:
+        foreign = not header or header[0] != COLUMNS[0]
+    if foreign:
+        raise ResultsFileError(f"{path}: {_NOT_RESULTS} (its first line is not the "
+                               f"header '{COLUMNS[0]},{COLUMNS[1]},...'); write to a new file")
+    if header is not None and tuple(header) != COLUMNS:
+        raise ResultsFileError(
+            f"{path}: its columns are not those of this version's sweeps "
+            f"(first differing: {_first_difference(header)}); write to a new file")
 
 
 def load_results(path: str | Path) -> list[dict]:
@@ -144,7 +176,11 @@ def load_results(path: str | Path) -> list[dict]:
 
 
 def completed_keys(path: str | Path) -> set[str]:
-    return {row["key"] for row in load_results(path)}
+    """The keys of the rows in a results file; ResultsFileError as ResultsFile gives it
+    for a file it would not append to."""
+    header, rows = _parse_rows(Path(path))
+    _check_is_results_file(Path(path), header)
+    return {row["key"] for row in rows}
 
 
 class ResultsFile:
@@ -157,19 +193,21 @@ class ResultsFile:
         self._file = None
 
     def __enter__(self) -> "ResultsFile":
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "a+b")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "a+b")
+        except OSError as e:
+            files = [p for p in self.path.parents if p.is_file()]
+            why = f"{files[0]} is a file" if files else e.strerror
+            raise ResultsFileError(f"{self.path}: cannot open it to append to ({why})") from None
         try:
             self._lock()
             header, rows = _parse_rows(self.path)
-            if header is not None and tuple(header) != COLUMNS:
-                raise ResultsFileError(
-                    f"{self.path}: its columns are not those of this version's sweeps "
-                    f"(first differing: {_first_difference(header)}); write to a new file")
+            _check_is_results_file(self.path, header)
             self._cut_unterminated_tail()
             if header is None:
                 self._file.truncate(0)  # empty, or only a half-written header line
-                self._write_line(",".join(COLUMNS) + "\n")
+                self._write_line(HEADER_LINE)
             self.keys = {row["key"] for row in rows}
         except BaseException:
             self._file.close()

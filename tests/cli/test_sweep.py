@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aira_drake.evaluation.results import (COLUMNS, ResultsFile, ResultsFileError,
-                                           format_row, load_results)
+from aira_drake.evaluation.results import (COLUMNS, HEADER_LINE, ResultsFile,
+                                           ResultsFileError, completed_keys, format_row,
+                                           load_results)
 from aira_drake.evaluation.sweep_spec import SweepSpec, expand
 from aira_drake.light import emitters
 from aira_drake.scenario import Scenario
@@ -200,6 +201,28 @@ def test_a_results_file_is_locked_and_foreign_columns_are_refused(tmp_path):
     assert other.read_text() == "key,outcome\nx,landed\n"
 
 
+@pytest.mark.parametrize("content", [
+    b"date,temperature\n2024-05-01,21.5\n",  # another program's CSV
+    b"notes without a newline",  # would have been cut as a half-written header
+    bytes(range(256)) * 4,  # not text
+    b"\n\n",
+])
+def test_a_file_that_is_not_a_results_file_is_refused_and_left_as_it_is(tmp_path, content):
+    path = tmp_path / "mine.csv"
+    path.write_bytes(content)
+    for read_or_append in (completed_keys, lambda p: ResultsFile(p).__enter__()):
+        with pytest.raises(ResultsFileError, match="not a sweep's results file"):
+            read_or_append(path)
+    assert path.read_bytes() == content
+    # An empty file, or a header cut by a kill during the first write, is a results file.
+    for start in (b"", HEADER_LINE[:20].encode()):
+        path.write_bytes(start)
+        assert completed_keys(path) == set()
+        with ResultsFile(path):
+            pass
+        assert path.read_text() == HEADER_LINE
+
+
 # ------------------------------------------------------------------ running episodes
 
 
@@ -300,6 +323,22 @@ def test_sweep_script_reports_a_bad_spec_and_exits_2(tmp_path):
                            str(tmp_path / "r.csv"), "--dry-run"], cwd=REPO,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "rigs[1]" in proc.stderr, proc.stderr
+
+
+def test_sweep_script_refuses_an_out_file_that_another_program_wrote(tmp_path):
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text(f"scenario_file: {REPO / 'scenes/scenarios/default_landing.yaml'}\n"
+                         "rigs: [arpd3]\n")
+    out = tmp_path / "X.csv"
+    out.write_text("date,temperature\n2024-05-01,21.5\n")
+    for dry_run in (["--dry-run"], []):
+        proc = subprocess.run([sys.executable, "scripts/sweep.py", str(spec_file), "--out",
+                               str(out), "--workers", "0", "--quiet", *dry_run], cwd=REPO,
+                              capture_output=True, text=True, timeout=120)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert lines[0].startswith(f"error: {out}: not a sweep's results file"), proc.stderr
+        assert out.read_text() == "date,temperature\n2024-05-01,21.5\n"
 
 
 def test_a_failing_episode_is_reported_not_appended_and_the_others_still_run(tmp_path):
