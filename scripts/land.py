@@ -77,8 +77,13 @@ def main(argv=None) -> int:
     except SceneError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if args.meshcat:
-        input("Episode finished; press Enter to close Meshcat. ")
+    if args.meshcat and sys.stdin is not None and sys.stdin.isatty():
+        # Only a terminal can answer: under a job runner (stdin closed or a pipe) the
+        # episode is over and the run just ends.
+        try:
+            input("Episode finished; press Enter to close Meshcat. ")
+        except (EOFError, KeyboardInterrupt):  # Ctrl-D or Ctrl-C close it too
+            print(file=sys.stderr)
     return 0
 
 

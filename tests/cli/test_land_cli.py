@@ -8,9 +8,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 
 
-def run_script(*args, timeout=300):
+def run_script(*args, timeout=300, stdin=None):
     return subprocess.run([sys.executable, *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, stdin=stdin)
 
 
 def test_land_writes_json_with_the_public_fields_and_an_html_replay(tmp_path):
@@ -89,3 +89,13 @@ def test_land_refuses_an_output_path_it_cannot_write_before_flying(tmp_path):
     proc = run_script("scripts/land.py", "--plot", str(tmp_path))
     assert_one_error_line(proc, "--plot", "is a directory")
     assert a_file.read_text() == "a regular file\n"
+
+
+def test_land_with_meshcat_and_no_terminal_ends_without_its_prompt():
+    # As under a job runner: stdin is not a terminal, so nobody can press Enter.
+    proc = run_script("scripts/land.py", "--meshcat", "--rig", "arpd3", "--start", "0.4",
+                      "0.2", "1.1", "--duration", "0.3", "--reflections", "0",
+                      stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "press Enter" not in proc.stdout
+    assert proc.stdout.splitlines()[0].startswith("Meshcat: http")
