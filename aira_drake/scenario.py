@@ -3,6 +3,7 @@
 import dataclasses
 import math
 import numbers
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import numpy as np
 from aira_drake.guidance import rigs
 from aira_drake.light import spectra
 from aira_drake.vehicle import airframe as vehicle
+from aira_drake.vehicle.airframe import VehicleParams
 from aira_drake.guidance.apriltag_law import AprilTagGuidanceParams, validate_apriltag_params
 from aira_drake.sensing.camera import CameraParams, validate_camera
 from aira_drake.sensing.altimeter import AltimeterParams, validate_altimeter
@@ -36,8 +38,14 @@ class Scenario:
     """One episode's configuration. Every run is a pure function of it (seed included)."""
 
     scene_file: str = "scenes/los_hall.yaml"  # relative to the scenario file, or the cwd
-    vehicle: str = "palm"  # palm | mini2 (aira_drake.vehicle.airframe)
-    rig: str = "aira"  # aira | mpd | spd | arpd3 | arpd6 | arpdN (aira_drake.guidance.rigs)
+    # A shipped vehicle (palm | mini2, aira_drake.vehicle.airframe), a vehicle file
+    # (.yaml, relative to the scenario file; scenes/vehicles/ holds the shipped two), or
+    # one written inline as `!VehicleParams {...}`.
+    vehicle: typing.Union[str, VehicleParams] = "palm"
+    # A shipped rig (aira | mpd | spd | arpd3 | arpd6 | arpdN | apriltag,
+    # aira_drake.guidance.rigs), a rig file (.yaml, relative to the scenario file;
+    # scenes/rigs/), or one written inline as `!Rig {name, law, mounts}`.
+    rig: typing.Union[str, rigs.Rig] = "aira"
     start: list[float] = dataclasses.field(default_factory=lambda: [3.0, 0.0, 1.1])  # m
     start_yaw_deg: float = 0.0  # deg, heading of the body x axis at the start
     start_name: str = ""  # a named start of the scene (its `starts:`); overrides `start`
@@ -112,24 +120,35 @@ def load_scenario(path: str | Path) -> Scenario:
     """Reads a scenario file; its scene_file is resolved relative to the file."""
     file = Path(path)
     scenario = load_typed_yaml(file, Scenario)
-    scene_path = Path(scenario.scene_file)
-    if not scene_path.is_absolute():
-        scene_path = file.parent / scene_path
-    scenario.scene_file = str(scene_path)
+    scenario.scene_file = str(_relative_to(file, scenario.scene_file))
+    if isinstance(scenario.vehicle, str) and vehicle.is_vehicle_file(scenario.vehicle):
+        scenario.vehicle = str(_relative_to(file, scenario.vehicle))
+    if isinstance(scenario.rig, str) and rigs.is_rig_file(scenario.rig):
+        scenario.rig = str(_relative_to(file, scenario.rig))
     validate_scenario(scenario, file)
     return scenario
 
 
+def _relative_to(file: Path, path: str) -> Path:
+    """`path` as written in `file`: relative to the file's folder unless absolute."""
+    return Path(path) if Path(path).is_absolute() else file.parent / path
+
+
 def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
     """Raises SceneError naming the field when the scenario cannot be run."""
-    try:
-        vehicle.vehicle_params(scenario.vehicle)
-    except ValueError as e:
-        raise SceneError(file, "vehicle", str(e)) from None
-    try:
-        rigs.make_rig(scenario.rig)
-    except ValueError as e:
-        raise SceneError(file, "rig", str(e)) from None
+    params = vehicle.resolve_vehicle(scenario.vehicle, file)
+    rigs.resolve_rig(scenario.rig, file)
+    if scenario.controller_rate_hz > 0:
+        # The attitude loop's frequency follows from the motor lag
+        # (FlightControllerGains.for_vehicle: w = 1 / (2.5 tau_m)); a digital loop wants
+        # at least ten samples per cycle of it (w T <= 2 pi / 10), the usual floor.
+        w_att = 1.0 / (2.5 * params.motor_time_constant_s)
+        needed_hz = 10.0 * w_att / (2.0 * math.pi)
+        if scenario.controller_rate_hz < needed_hz:
+            raise SceneError(file, "controller_rate_hz", f"{scenario.controller_rate_hz:g} "
+                             f"Hz is too slow for the vehicle's {w_att:.3g} rad/s attitude "
+                             f"loop (motor_time_constant_s {params.motor_time_constant_s:g}"
+                             f" s): it needs at least {needed_hz:.3g} Hz")
     if problem := seed_problem(scenario.seed):
         raise SceneError(file, "seed", problem)
     if len(scenario.start) != 3 or not np.all(np.isfinite(scenario.start)):
@@ -182,7 +201,7 @@ def validate_scenario(scenario: Scenario, file="<scenario>") -> None:
 def validate_faults(scenario: Scenario, file="<scenario>", num_emitters: int | None = None):
     """SceneError naming faults[i].key for a fault that cannot be applied; the emitter
     indices are checked when the scene's emitter count is given."""
-    num_pd = len(rigs.make_rig(scenario.rig).mounts)
+    num_pd = len(rigs.resolve_rig(scenario.rig, file).mounts)
     for i, fault in enumerate(scenario.faults):
         for key, problem in fault_problems(fault, num_emitters, num_pd):
             raise SceneError(file, f"faults[{i}].{key}", f"{type(fault).__name__}: {problem}")

@@ -12,8 +12,10 @@ def parse_args(argv=None):
     parser.add_argument("--scenario", help="scenario YAML (fields of aira_drake.scenario."
                         "Scenario); the options below override it")
     parser.add_argument("--scene", help="scene YAML (default scenes/los_hall.yaml)")
-    parser.add_argument("--rig", help="aira | mpd | spd | arpd3 | arpd6 | arpdN | apriltag")
-    parser.add_argument("--vehicle", help="palm | mini2")
+    parser.add_argument("--rig", help="aira | mpd | spd | arpd3 | arpd6 | arpdN | apriltag, "
+                        "or a rig file (.yaml, as scenes/rigs/)")
+    parser.add_argument("--vehicle", help="palm | mini2, or a vehicle file (.yaml, as "
+                        "scenes/vehicles/)")
     parser.add_argument("--start", nargs="+", metavar="X_Y_Z_OR_NAME",
                         help="start position X Y Z in m, or the name of a start in the scene")
     parser.add_argument("--yaw", type=float, help="start heading, deg")

@@ -115,7 +115,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     validate_scenario(scenario)
     scene = scene if scene is not None else load_scenario_scene(scenario)
     geometry = geometry if geometry is not None else SceneGeometry.from_scene(scene)
-    rig = rigs.make_rig(scenario.rig)
+    rig = rigs.resolve_rig(scenario.rig)
     emitters = emitters_lib.emitters_from_scene(scene)
     if not emitters and rig.law != "apriltag":
         raise SceneError(scenario.scene_file, "emitters", "the scene has no emitters to "
@@ -276,7 +276,7 @@ def _AddVehicle(builder, scenario: Scenario, scene, *, with_apriltag: bool = Fal
     estimate, and the flight controller fed by that estimate."""
     faults = scenario.faults
     disturbances = scenario.disturbances
-    params = vehicle.vehicle_params(scenario.vehicle)
+    params = vehicle.resolve_vehicle(scenario.vehicle)
     plant, scene_graph = AddFlightPlant(builder, scenario.plant_time_step_s)
     plant.set_name(PLANT)
     AddSceneToPlant(plant, scene)

@@ -46,8 +46,10 @@ class SweepSpec:
     # aira_drake.scene.schema.PAPER_SOURCE_NAMES: the pattern of each scene's landing
     # light (aira_drake.scene.light_sources); empty = the scene's own emitters.
     light_sources: list[str] = dataclasses.field(default_factory=list)
-    rigs: list[str] = dataclasses.field(default_factory=list)  # aira_drake.guidance.rigs names
-    vehicles: list[str] = dataclasses.field(default_factory=list)  # palm | mini2
+    # Rig and vehicle names (aira_drake.guidance.rigs, palm | mini2) or files (.yaml,
+    # relative to the sweep file).
+    rigs: list[str] = dataclasses.field(default_factory=list)
+    vehicles: list[str] = dataclasses.field(default_factory=list)
     starts: list[list[float]] = dataclasses.field(default_factory=list)  # [x, y, z], m
     # Named starts of the scenes (each scene must have every name); with `starts`, the
     # start axis is both lists together.
@@ -72,13 +74,15 @@ class EpisodeSpec:
     light_source: str  # "" = the scene's own emitters
     start_name: str  # "" for a start given as coordinates
     replicate: int
+    rig: str  # the rig's label in keys and results (axis_label)
+    vehicle: str  # the vehicle's label
 
     def parameter_columns(self) -> dict:
         """The results file's PARAMETER_COLUMNS of this episode."""
         s = self.scenario
         return {
             "key": self.key, "scene": self.scene, "light_source": self.light_source,
-            "rig": s.rig, "vehicle": s.vehicle, "start_name": self.start_name,
+            "rig": self.rig, "vehicle": self.vehicle, "start_name": self.start_name,
             "start_x_m": s.start[0], "start_y_m": s.start[1], "start_z_m": s.start[2],
             "start_yaw_deg": s.start_yaw_deg, "replicate": self.replicate, "seed": s.seed,
             "duration_s": s.duration_s, "reflection_bounces": s.reflection_bounces,
@@ -97,6 +101,14 @@ def load_sweep_spec(path: str | Path) -> SweepSpec:
     elif spec.scenario is not None:
         spec.scenario.scene_file = str(base_dir / spec.scenario.scene_file)
     spec.scenes = [str(base_dir / s) for s in spec.scenes]
+    spec.rigs = [str(base_dir / r) if rigs.is_rig_file(r) else r for r in spec.rigs]
+    spec.vehicles = [str(base_dir / v) if vehicle.is_vehicle_file(v) else v
+                     for v in spec.vehicles]
+    if spec.scenario is not None:
+        for field, is_file in (("rig", rigs.is_rig_file), ("vehicle", vehicle.is_vehicle_file)):
+            value = getattr(spec.scenario, field)
+            if isinstance(value, str) and is_file(value):
+                setattr(spec.scenario, field, str(base_dir / value))
     return spec
 
 
@@ -142,6 +154,16 @@ def _config_digest(base: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
+def axis_label(spec, resolved) -> str:
+    """A rig's or vehicle's label in keys and results: a shipped one's name; for one
+    from a file or written inline, its own name and 8 hex digits of its numbers, so
+    that an edited file makes new keys rather than resuming on rows the old one flew."""
+    if isinstance(spec, str) and spec == resolved.name:
+        return spec
+    text = json.dumps(dataclasses.asdict(resolved), sort_keys=True)
+    return f"{resolved.name}#{hashlib.sha256(text.encode()).hexdigest()[:8]}"
+
+
 def _numbers(values) -> str:
     return ",".join(repr(float(v)) for v in values)
 
@@ -162,6 +184,10 @@ def expand(spec: SweepSpec | str | Path, source=None) -> list[EpisodeSpec]:
             raise SceneError(source, f"scenes[{i}]", f"a second scene named {name}; "
                              "scene file names label the results and must differ")
     digest = _config_digest(base)
+    rig_axis = [(r, axis_label(r, rigs.resolve_rig(r, source)))
+                for r in spec.rigs or [base.rig]]
+    vehicle_axis = [(v, axis_label(v, vehicle.resolve_vehicle(v, source)))
+                    for v in spec.vehicles or [base.vehicle]]
     episodes, keys = [], set()
     for scene_index, scene_file in enumerate(scene_files):
         where = f"scenes[{scene_index}]" if spec.scenes else "scenario.scene_file"
@@ -171,19 +197,19 @@ def expand(spec: SweepSpec | str | Path, source=None) -> list[EpisodeSpec]:
             raise SceneError(source, where, str(e)) from None
         starts = _starts(spec, base, scene, scene_file, source)
         for light in spec.light_sources or [""]:
-            for rig in spec.rigs or [base.rig]:
-                for vehicle_name in spec.vehicles or [base.vehicle]:
+            for rig, rig_name in rig_axis:
+                for vehicle_spec, vehicle_name in vehicle_axis:
                     for start_key, start_name, p, named_yaw in starts:
                         for yaw in spec.start_yaws_deg or [named_yaw]:
                             grid_point = (
                                 f"scene={names[scene_index]}|light={light or '-'}|"
-                                f"rig={rig}|vehicle={vehicle_name}|"
+                                f"rig={rig_name}|vehicle={vehicle_name}|"
                                 f"start={start_name or _numbers(p)}|yaw={float(yaw)!r}")
                             for replicate, (parameters, seed) in enumerate(
                                     _replicates(spec, grid_point)):
                                 scenario = dataclasses.replace(
                                     base, scene_file=str(scene_file), rig=rig,
-                                    vehicle=vehicle_name, start=[float(v) for v in p],
+                                    vehicle=vehicle_spec, start=[float(v) for v in p],
                                     start_yaw_deg=float(yaw), start_name="", seed=seed)
                                 _check_start(scenario, scene, source, start_key)
                                 key = f"{parameters}|cfg={digest}"
@@ -194,7 +220,8 @@ def expand(spec: SweepSpec | str | Path, source=None) -> list[EpisodeSpec]:
                                 episodes.append(EpisodeSpec(
                                     key=key, scenario=scenario, scene=names[scene_index],
                                     light_source=light, start_name=start_name,
-                                    replicate=replicate))
+                                    replicate=replicate, rig=rig_name,
+                                    vehicle=vehicle_name))
     return episodes
 
 
@@ -209,15 +236,9 @@ def _replicates(spec: SweepSpec, grid_point: str) -> list[tuple[str, int]]:
 
 def _check_axes(spec: SweepSpec, source) -> None:
     for i, rig in enumerate(spec.rigs):
-        try:
-            rigs.make_rig(rig)
-        except ValueError as e:
-            raise SceneError(source, f"rigs[{i}]", str(e)) from None
+        rigs.resolve_rig(rig, source, f"rigs[{i}]")
     for i, name in enumerate(spec.vehicles):
-        try:
-            vehicle.vehicle_params(name)
-        except ValueError as e:
-            raise SceneError(source, f"vehicles[{i}]", str(e)) from None
+        vehicle.resolve_vehicle(name, source, f"vehicles[{i}]")
     for i, name in enumerate(spec.light_sources):
         if name not in PAPER_SOURCE_NAMES:
             raise SceneError(source, f"light_sources[{i}]", f"unknown light source "

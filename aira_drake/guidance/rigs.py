@@ -25,11 +25,15 @@ Rigs (the paper's configurations, sections "Photodiode Sensing Configurations" a
   an AprilTag on the pad (aira_drake.sensing.camera, aira_drake.guidance.apriltag_law).
 """
 
+import copy
 import dataclasses
 import math
 import re
+from pathlib import Path
 
 import numpy as np
+
+from aira_drake.typed_yaml import SceneError, load_typed_yaml
 
 LAWS = ("arpd", "spd", "mpd", "aira", "apriltag")  # guidance law a rig is flown with
 
@@ -48,9 +52,10 @@ _DOWN_B = [0.0, 0.0, -1.0]
 class PhotodiodeMount:
     """One photodiode on the drone."""
 
-    name: str
-    p_BP: list[float]  # m, PD position in B
-    n_B: list[float]  # unit normal in B for a fixed PD (ignored if motorized)
+    name: str = ""
+    p_BP: list[float] = dataclasses.field(default_factory=list)  # m, PD position in B
+    # unit normal in B for a fixed PD (ignored if motorized)
+    n_B: list[float] = dataclasses.field(default_factory=list)
     # Rides the tilt servo: n_B(tilt) = cos(tilt) u + sin(tilt) (-z_B), u = unit
     # horizontal direction from the CoM to the mount (front mount: u = +x_B).
     motorized: bool = False
@@ -60,9 +65,9 @@ class PhotodiodeMount:
 class Rig:
     """A set of photodiodes and the guidance law that flies them."""
 
-    name: str
-    law: str  # one of LAWS
-    mounts: list[PhotodiodeMount]
+    name: str = ""
+    law: str = ""  # one of LAWS
+    mounts: list[PhotodiodeMount] = dataclasses.field(default_factory=list)
 
 
 def _circle_point(radius_m: float, azimuth_rad: float) -> list[float]:
@@ -163,21 +168,95 @@ def photodiode_frames_B(rig: Rig, tilt_rad: float) -> tuple[np.ndarray, np.ndarr
     return frames.p_BP.copy(), frames.normals_B(tilt_rad)
 
 
+# rad: a fixed PD of an array law (arpd, aira) must face this close to straight down.
+# The centring reads the array's gradient as that of downward receivers
+# (light_estimates.arpd_gradient_H); 30 deg off, cos and the lever arms still hold it
+# within 15 %, further off the law would centre on a tilted field.
+DOWNWARD_TOLERANCE_RAD = math.radians(30.0)
+
+
+def rig_problems(rig: Rig) -> list[tuple[str, str]]:
+    """(key, problem) for each part of `rig` its law cannot fly; empty when it can."""
+    problems = []
+    if not rig.name:
+        problems.append(("name", "missing: a non-empty label for the results"))
+    if rig.law not in LAWS:
+        what = f"unknown law '{rig.law}'" if rig.law else "missing"
+        return problems + [("law", f"{what}; expected one of " + ", ".join(LAWS))]
+    names = [m.name for m in rig.mounts]
+    for i, mount in enumerate(rig.mounts):
+        where = f"mounts[{i}]"
+        if not mount.name or names.index(mount.name) != i:
+            problems.append((f"{where}.name", f"'{mount.name}': each photodiode needs its "
+                             "own non-empty name (results label readings by it)"))
+        if len(mount.p_BP) != 3 or not all(math.isfinite(v) for v in mount.p_BP):
+            problems.append((f"{where}.p_BP", f"expected [x, y, z] in m, got {mount.p_BP}"))
+            continue
+        if mount.motorized:
+            if math.hypot(mount.p_BP[0], mount.p_BP[1]) < 1e-3:
+                problems.append((f"{where}.p_BP", "a motorized PD tilts in the vertical "
+                                 "plane through the centre and its mount: it must sit at "
+                                 "least 1 mm off the body's z axis"))
+            continue
+        n = np.asarray(mount.n_B, float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9:
+            problems.append((f"{where}.n_B", f"expected a non-zero [x, y, z] normal, got "
+                             f"{mount.n_B}"))
+            continue
+        if (rig.law in ("arpd", "aira")
+                and -n[2] / np.linalg.norm(n) < math.cos(DOWNWARD_TOLERANCE_RAD)):
+            problems.append((f"{where}.n_B", f"{mount.n_B}: law {rig.law} reads its fixed "
+                             "PDs as a downward array; each must face within "
+                             f"{math.degrees(DOWNWARD_TOLERANCE_RAD):.0f} deg of "
+                             "[0, 0, -1]"))
+    motorized = [m for m in rig.mounts if m.motorized]
+    fixed = len(rig.mounts) - len(motorized)
+    law_problem = {
+        "aira": (len(motorized) != 1 or fixed < 2,
+                 "law aira needs one motorized PD and at least two fixed downward PDs"),
+        "mpd": (len(rig.mounts) != 1 or not motorized,
+                "law mpd flies exactly one PD, a motorized one"),
+        "spd": (len(rig.mounts) != 1 or bool(motorized),
+                "law spd flies exactly one PD, a fixed one"),
+        "apriltag": (bool(rig.mounts), "law apriltag flies a camera, no photodiodes"),
+        "arpd": (fixed < 2 or bool(motorized),
+                 "law arpd needs at least two fixed downward PDs and no motorized one"),
+    }[rig.law]
+    if law_problem[0]:
+        problems.append(("mounts", f"{law_problem[1]}; got {fixed} fixed and "
+                                   f"{len(motorized)} motorized"))
+    return problems
+
+
 def validate_rig(rig: Rig) -> None:
     """Raises ValueError when `rig` cannot be flown with its law."""
-    if rig.law not in LAWS:
-        raise ValueError(f"rig '{rig.name}': unknown law '{rig.law}'; expected one of {LAWS}")
-    motorized = [m for m in rig.mounts if m.motorized]
-    if rig.law == "aira" and (len(motorized) != 1 or len(rig.mounts) < 3):
-        raise ValueError(f"rig '{rig.name}': law aira needs one motorized PD and at least "
-                         "two fixed downward PDs")
-    if rig.law in ("spd", "mpd") and len(rig.mounts) != 1:
-        raise ValueError(f"rig '{rig.name}': law {rig.law} flies exactly one PD")
-    if rig.law == "mpd" and not motorized:
-        raise ValueError(f"rig '{rig.name}': law mpd needs a motorized PD")
-    if rig.law == "spd" and motorized:
-        raise ValueError(f"rig '{rig.name}': law spd flies a fixed PD")
-    if rig.law == "apriltag" and rig.mounts:
-        raise ValueError(f"rig '{rig.name}': law apriltag flies a camera, no photodiodes")
-    if rig.law == "arpd" and (len(rig.mounts) < 2 or motorized):
-        raise ValueError(f"rig '{rig.name}': law arpd needs at least two fixed PDs")
+    for key, problem in rig_problems(rig):
+        raise ValueError(f"rig '{rig.name}': {key}: {problem}")
+
+
+def is_rig_file(spec: str) -> bool:
+    """A scenario's `rig` string names a YAML file rather than a shipped rig."""
+    return spec.endswith((".yaml", ".yml"))
+
+
+def resolve_rig(spec: "str | Rig", where="<scenario>", key: str = "rig") -> Rig:
+    """The rig `spec` stands for: a shipped rig's name, a rig file (scenes/rigs/*.yaml)
+    or a Rig written inline. Raises SceneError naming the key of the first problem."""
+    if isinstance(spec, Rig):
+        rig = copy.deepcopy(spec)
+    elif is_rig_file(spec):
+        where, key = spec, ""
+        rig = load_typed_yaml(Path(spec), Rig)
+    else:
+        try:
+            return make_rig(spec)
+        except ValueError as e:
+            raise SceneError(where, key, str(e)) from None
+    for field, problem in rig_problems(rig):
+        raise SceneError(where, f"{key}.{field}" if key else field, problem)
+    return rig
+
+
+def rig_label(spec: "str | Rig") -> str:
+    """What results call the rig: its name, the file as given, or an inline one's name."""
+    return spec.name if isinstance(spec, Rig) else spec

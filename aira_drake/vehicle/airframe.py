@@ -18,8 +18,11 @@ it, and the flight control law (:mod:`aira_drake.vehicle.control`) commands it.
 import copy
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
+
+from aira_drake.typed_yaml import SceneError, load_typed_yaml
 
 
 # Drake's UniformGravityFieldElement default strength, m/s^2.
@@ -34,19 +37,25 @@ ROTOR_YAW_SIGNS = np.array([-1.0, -1.0, 1.0, 1.0])
 
 @dataclasses.dataclass
 class VehicleParams:
-    """A quadrotor's rigid body, rotors and controller limits (SI units)."""
+    """A quadrotor's rigid body, rotors and controller limits (SI units).
 
-    name: str  # short label, "palm" | "mini2"
-    mass_kg: float  # kg, take-off mass including the AIRA sensor board
-    inertia_kg_m2: list[float]  # kg m^2, [Ixx, Iyy, Izz] about the CoM, in B
-    arm_length_m: float  # m, CoM to each rotor axis (half the diagonal motor distance)
-    max_thrust_per_rotor_n: float  # N, thrust of one rotor at full command
-    moment_ratio_m: float  # N m / N, rotor drag torque per unit thrust
-    motor_time_constant_s: float  # s, first-order lag from commanded to actual thrust
-    collision_box_m: list[float]  # m, [sx, sy, sz] of the collision box (gear included)
-    max_tilt_deg: float  # deg, controller limit on the thrust axis' angle off vertical
-    max_speed_m_s: float  # m/s, controller limit on the commanded speed
-    propeller_diameter_m: float  # m, for the illustration and the moment-ratio scaling
+    No field has a usable default: a vehicle file gives every one (scenes/vehicles/
+    holds the shipped two), and vehicle_problems names any left out (NaN, "" or []).
+    """
+
+    name: str = ""  # short label, "palm" | "mini2"
+    mass_kg: float = math.nan  # kg, take-off mass including the AIRA sensor board
+    # kg m^2, [Ixx, Iyy, Izz] about the CoM, in B
+    inertia_kg_m2: list[float] = dataclasses.field(default_factory=list)
+    arm_length_m: float = math.nan  # m, CoM to each rotor axis (half the motor diagonal)
+    max_thrust_per_rotor_n: float = math.nan  # N, thrust of one rotor at full command
+    moment_ratio_m: float = math.nan  # N m / N, rotor drag torque per unit thrust
+    motor_time_constant_s: float = math.nan  # s, first-order lag, commanded to actual thrust
+    # m, [sx, sy, sz] of the collision box (gear included)
+    collision_box_m: list[float] = dataclasses.field(default_factory=list)
+    max_tilt_deg: float = math.nan  # deg, controller limit on the thrust axis' tilt
+    max_speed_m_s: float = math.nan  # m/s, controller limit on the commanded speed
+    propeller_diameter_m: float = math.nan  # m, for the illustration and the moment ratio
 
 
 def hover_thrust_per_rotor_n(params: VehicleParams, gravity_m_s2: float = GRAVITY_M_S2):
@@ -160,12 +169,103 @@ DJI_MINI_2 = _dji_mini_2()
 _VEHICLES = {"palm": PALM_DRONE, "mini2": DJI_MINI_2}
 
 
+VEHICLE_NAMES = tuple(_VEHICLES)
+
+
 def vehicle_params(name: str) -> VehicleParams:
     """A copy of the named vehicle's parameters: "palm" | "mini2"."""
     if name not in _VEHICLES:
         raise ValueError(f"unknown vehicle '{name}'; expected one of: "
-                         + ", ".join(_VEHICLES))
+                         + ", ".join(_VEHICLES) + ", or a vehicle file (.yaml)")
     return copy.deepcopy(_VEHICLES[name])
+
+
+def is_vehicle_file(spec: str) -> bool:
+    """A scenario's `vehicle` string names a YAML file rather than a shipped vehicle."""
+    return spec.endswith((".yaml", ".yml"))
+
+
+def resolve_vehicle(spec: "str | VehicleParams", where="<scenario>",
+                    key: str = "vehicle") -> VehicleParams:
+    """A copy of the parameters `spec` stands for: a shipped vehicle's name, a vehicle
+    file (scenes/vehicles/*.yaml), or a VehicleParams written inline. Raises SceneError
+    naming the key of the first parameter no quadrotor could fly with."""
+    if isinstance(spec, VehicleParams):
+        params = copy.deepcopy(spec)
+    elif is_vehicle_file(spec):
+        where, key = spec, ""
+        params = load_typed_yaml(Path(spec), VehicleParams)
+    else:
+        try:
+            return vehicle_params(spec)
+        except ValueError as e:
+            raise SceneError(where, key, str(e)) from None
+    for field, problem in vehicle_problems(params):
+        raise SceneError(where, f"{key}.{field}" if key else field, problem)
+    return params
+
+
+def vehicle_label(spec: "str | VehicleParams") -> str:
+    """What results call the vehicle: its name, the file as given, or an inline one's
+    name."""
+    return spec.name if isinstance(spec, VehicleParams) else spec
+
+
+def vehicle_problems(params: VehicleParams) -> list[tuple[str, str]]:
+    """(key, problem) for each parameter that no quadrotor could fly with; empty when
+    the airframe can hover and hold its tilt limit."""
+    problems = []
+
+    def positive(key, value, unit):
+        if math.isnan(value):  # the default: a typed YAML file cannot write NaN
+            problems.append((key, f"missing: every airframe gives it (> 0 {unit})"))
+        elif not (math.isfinite(value) and value > 0):
+            problems.append((key, f"must be a finite number > 0 {unit}, got {value}"))
+
+    if not params.name:
+        problems.append(("name", "missing: a non-empty label for the results"))
+    positive("mass_kg", params.mass_kg, "kg")
+    for key in ("inertia_kg_m2", "collision_box_m"):
+        values = getattr(params, key)
+        if not values:
+            problems.append((key, "missing: every airframe gives three numbers > 0"))
+        elif len(values) != 3 or not all(math.isfinite(v) and v > 0 for v in values):
+            problems.append((key, f"expected three finite numbers > 0, got {values}"))
+    if not any(k == "inertia_kg_m2" for k, _ in problems):
+        # Principal moments of any rigid body obey the triangle inequality
+        # (I_a + I_b >= I_c); a set that breaks it is a typo, not a drone.
+        i = sorted(params.inertia_kg_m2)
+        if i[0] + i[1] < i[2] * (1.0 - 1e-9):
+            problems.append(("inertia_kg_m2", f"{params.inertia_kg_m2}: no rigid body has "
+                             "these moments (the two smaller must sum to at least the "
+                             "largest)"))
+    positive("arm_length_m", params.arm_length_m, "m")
+    positive("max_thrust_per_rotor_n", params.max_thrust_per_rotor_n, "N")
+    positive("moment_ratio_m", params.moment_ratio_m, "m")
+    positive("motor_time_constant_s", params.motor_time_constant_s, "s")
+    positive("max_speed_m_s", params.max_speed_m_s, "m/s")
+    positive("propeller_diameter_m", params.propeller_diameter_m, "m")
+    if math.isnan(params.max_tilt_deg):
+        problems.append(("max_tilt_deg", "missing: every airframe gives it (0 .. 90 deg)"))
+    elif not (math.isfinite(params.max_tilt_deg) and 0 < params.max_tilt_deg < 90):
+        problems.append(("max_tilt_deg", f"must lie in (0, 90) deg, got "
+                         f"{params.max_tilt_deg}"))
+    if problems:
+        return problems
+    # Holding altitude at the controller's tilt limit needs m g / cos(tilt) of thrust.
+    needed = hover_thrust_per_rotor_n(params) / math.cos(math.radians(params.max_tilt_deg))
+    if params.max_thrust_per_rotor_n < needed:
+        problems.append(("max_thrust_per_rotor_n", f"{params.max_thrust_per_rotor_n:.4g} N "
+                         f"per rotor cannot hold {params.mass_kg:.4g} kg up at the "
+                         f"{params.max_tilt_deg:g} deg tilt limit: needs at least "
+                         f"{needed:.4g} N"))
+    # Adjacent rotors of an X frame sit arm * sqrt(2) apart.
+    spacing = params.arm_length_m * math.sqrt(2.0)
+    if params.propeller_diameter_m > spacing:
+        problems.append(("propeller_diameter_m", f"{params.propeller_diameter_m} m "
+                         f"propellers overlap: adjacent rotors are {spacing:.4g} m apart "
+                         f"(arm_length_m {params.arm_length_m} m)"))
+    return problems
 
 
 # ----------------------------------------------------------------------------------

@@ -13,6 +13,7 @@ from aira_drake.evaluation import episode
 from aira_drake import faults
 from aira_drake import frames
 from aira_drake.vehicle import airframe as vehicle
+from aira_drake.guidance import rigs
 from aira_drake.scene.geometry import SceneGeometry
 from aira_drake.scenario import Scenario, load_scenario_scene, resolved_start
 from systems import diagram as names
@@ -44,7 +45,7 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
                                  reflections=reflections)
     plant = diagram.GetSubsystemByName(names.PLANT)
     guide = diagram.GetSubsystemByName(names.GUIDANCE)
-    params = vehicle.vehicle_params(scenario.vehicle)
+    params = vehicle.resolve_vehicle(scenario.vehicle)
 
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -104,8 +105,8 @@ def simulate_episode(scenario: Scenario, *, meshcat=None, html_path=None, scene=
         setup_time_s=float(setup_time), phases=phases,
         final_position_m=[float(v) for v in p_end],
         start_position_m=[float(v) for v in p_W0],
-        scene=str(Path(scenario.scene_file).name), rig=scenario.rig,
-        vehicle=scenario.vehicle, seed=int(scenario.seed),
+        scene=str(Path(scenario.scene_file).name), rig=rigs.rig_label(scenario.rig),
+        vehicle=vehicle.vehicle_label(scenario.vehicle), seed=int(scenario.seed),
         crash_point_m=None if crash_point is None else [float(v) for v in crash_point],
         los_jumps_s=los_jumps,
         faults=faults.fault_records(scenario.faults, float(sim_time)),

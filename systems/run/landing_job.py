@@ -30,7 +30,7 @@ def run_landing_job(scenario: Scenario, *, meshcat: bool = False, realtime_rate:
     if plot_path:
         from aira_drake.scenario import load_scenario_scene
 
-        rig = rigs.make_rig(scenario.rig)
+        rig = rigs.resolve_rig(scenario.rig)
         plot_episode(logs, result, law_phase_names(rig.law), [m.name for m in rig.mounts],
                      plot_path, station=load_scenario_scene(scenario).station)
     return result

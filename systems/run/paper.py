@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from aira_drake.evaluation.paper import results_dir as files
+from aira_drake.guidance import rigs
 from aira_drake.evaluation.paper.experiments import (EXPERIMENTS, example_episodes,
                                                      experiment_episodes, unavailable_rigs)
 from aira_drake.evaluation.paper.figures import make_figures
@@ -75,7 +76,7 @@ def record_trajectory(job) -> Path:
     with open(partial, "wb") as f:
         # x[4:7]: the rows of p_WB in the free-body state (frames.split_drone_state).
         np.savez_compressed(f, t=t, p=x[4:7], t_tilt=t_tilt, tilt=np.ravel(tilt[0]),
-                            outcome=result.outcome, rig=scenario.rig,
+                            outcome=result.outcome, rig=rigs.rig_label(scenario.rig),
                             scene=os.path.basename(scenario.scene_file))
     os.replace(partial, path)
     return path

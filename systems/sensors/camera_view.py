@@ -25,7 +25,7 @@ class CameraView:
     """Renders the drone's downward camera over `scene` (which must have a station)."""
 
     def __init__(self, scene, params: camera_lib.CameraParams | None = None,
-                 vehicle_name: str = "palm"):
+                 vehicle_spec="palm"):
         if scene.station is None:
             raise ValueError("CameraView needs a scene with a landing station")
         self.scene = scene
@@ -35,7 +35,7 @@ class CameraView:
         AddSceneToPlant(self.plant, scene)
         AddAprilTagToPlant(self.plant, scene.station)
         self._body = AddQuadrotor(builder, self.plant,
-                                  vehicle.vehicle_params(vehicle_name)).body
+                                  vehicle.resolve_vehicle(vehicle_spec)).body
         self.plant.Finalize()
         self.camera = AddDownwardCamera(builder, scene_graph, self.plant, self._body,
                                         self.params)

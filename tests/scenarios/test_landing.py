@@ -56,6 +56,16 @@ def test_the_dji_mini_2_lands_with_the_paper_arpd6_rig():
     assert result.landing_error_m < 0.10 and result.vehicle == "mini2"
 
 
+def test_a_vehicle_and_a_rig_written_only_in_yaml_fly():
+    # Neither is in the package: a 70 g airframe and a wider AIRA layout, files only.
+    vehicle_file = str(REPO / "tests" / "scenes" / "vehicle_70g.yaml")
+    rig_file = str(REPO / "tests" / "scenes" / "rig_aira_wide.yaml")
+    result = land(rig_file, [2.0, 0.5, 1.1], seed=3, vehicle=vehicle_file)
+    assert result.outcome == "landed", result.summary_line()
+    assert result.landing_error_m < 0.10
+    assert (result.rig, result.vehicle) == (rig_file, vehicle_file)
+
+
 def test_far_beyond_range_ends_lost_without_moving_away():
     result = land("aira", [60.0, 0.0, 1.2], scene=OPEN_GROUND, duration_s=120.0)
     assert result.outcome in ("lost", "timeout"), result.summary_line()
