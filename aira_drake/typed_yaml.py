@@ -69,6 +69,12 @@ def _type_name(schema) -> str:
     return str(schema)
 
 
+def _key_text(key) -> str:
+    """A mapping key as a key path shows it: as written, or as its repr when it is not
+    a printable string (a number, an empty key, a line break in it)."""
+    return key if isinstance(key, str) and key and key.isprintable() else repr(key)
+
+
 def check_yaml_tree(node, schema, path: str, file) -> None:
     """Raises SceneError where `node` (raw YAML) does not fit `schema`."""
     origin = typing.get_origin(schema)
@@ -97,16 +103,16 @@ def check_yaml_tree(node, schema, path: str, file) -> None:
     if isinstance(node, _Tagged):
         raise SceneError(file, path, f"unexpected tag !{node.tag}; expected {_type_name(schema)}")
     if dataclasses.is_dataclass(schema):
-        if node is None:
-            return
+        if node is None:  # `adc:` with nothing after it; Drake's loader asserts on it
+            raise SceneError(file, path, f"missing value; expected {_type_name(schema)}")
         if not isinstance(node, dict):
             raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
         hints = typing.get_type_hints(schema)
         for key, value in node.items():
-            sub = f"{path}.{key}" if path else str(key)
+            sub = f"{path}.{_key_text(key)}" if path else _key_text(key)
             if key not in hints:
                 raise SceneError(
-                    file, sub, f"unknown key '{key}'; expected one of: "
+                    file, sub, f"unknown key {key!r}; expected one of: "
                     + ", ".join(hints))
             check_yaml_tree(value, hints[key], sub, file)
         return
@@ -120,7 +126,7 @@ def check_yaml_tree(node, schema, path: str, file) -> None:
         if not isinstance(node, dict):
             raise SceneError(file, path, f"expected {_type_name(schema)}, got {node!r}")
         for key, value in node.items():
-            check_yaml_tree(value, args[1], f"{path}.{key}", file)
+            check_yaml_tree(value, args[1], f"{path}.{_key_text(key)}", file)
         return
     if schema is float:
         if isinstance(node, bool) or not isinstance(node, (int, float)):
@@ -143,15 +149,30 @@ def check_yaml_tree(node, schema, path: str, file) -> None:
     raise TypeError(f"schema type {schema} not handled at {path}")  # a bug, not input
 
 
+def _yaml_problem(error: yaml.YAMLError) -> str:
+    """A YAML parse error in one line: where, what, and while doing what."""
+    text = str(error)
+    if isinstance(error, yaml.MarkedYAMLError) and error.problem:
+        mark = error.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        text = where + error.problem + (f" ({error.context})" if error.context else "")
+    return " ".join(text.split())
+
+
 def load_typed_yaml(file: Path, schema):
     """yaml_load_typed of a file, after a key-path-naming check of its raw tree."""
-    if not file.is_file():
-        raise SceneError(file, "", "file not found")
-    text = file.read_text()
+    try:
+        text = file.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SceneError(file, "", "file not found") from None
+    except OSError as e:  # a folder, no permission, a name too long
+        raise SceneError(file, "", f"cannot be read ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise SceneError(file, "", f"not UTF-8 text (byte {e.start})") from None
     try:
         raw = yaml.load(text, Loader=_TagKeepingLoader)
     except yaml.YAMLError as e:
-        raise SceneError(file, "", f"not valid YAML: {e}") from None
+        raise SceneError(file, "", f"not valid YAML: {_yaml_problem(e)}") from None
     if raw is None:  # empty, or comments only: every field at its default
         raw, text = {}, "{}"
     check_yaml_tree(raw, schema, "", file)

@@ -29,6 +29,14 @@ def _require_reflectance(r, file, path):
         raise SceneError(file, path, f"reflectance must lie in [0, 1], got {r}")
 
 
+def _is_file(path: Path) -> bool:
+    """Path.is_file, False also for a name the file system refuses (one too long)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def _read_mesh(mesh, file, path):
     """The mesh obstacle's posed trimesh; SceneError when its file is not a mesh."""
     try:
@@ -128,7 +136,7 @@ def _validate(scene: Scene, file: Path) -> None:
             raise SceneError(file, f"meshes[{i}].scale", f"scale must be > 0, got {mesh.scale}")
         _require_reflectance(mesh.reflectance, file, f"meshes[{i}].reflectance")
         resolved = (file.parent / mesh.file).resolve()
-        if not mesh.file or not resolved.is_file():
+        if not mesh.file or not _is_file(resolved):
             raise SceneError(file, f"meshes[{i}].file", f"mesh file '{mesh.file}' not found "
                              f"(paths are relative to the scene file)")
         mesh.file = str(resolved)

@@ -50,6 +50,7 @@ def test_nested_parameters_can_be_overridden(tmp_path):
     ("adc: {sample_rate_hz: 100}\n", "adc.sample_rate_hz", "at most 50 Hz"),
     ("adc: {conversion_time_s: 0.001}\n", "adc.conversion_time_s", "unknown key"),
     ("reflection_bounces: -1\n", "reflection_bounces", ">= 0"),
+    ("adc:\n", "adc", "missing value"),  # Drake's loader would assert on the None
 ])
 def test_bad_scenarios_name_the_key(tmp_path, text, key, words):
     f = tmp_path / "bad.yaml"

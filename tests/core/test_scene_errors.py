@@ -1,5 +1,6 @@
 """Bad scene files end in one SceneError naming the file, the key path and the problem."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +48,39 @@ def test_an_empty_scene_file_is_the_empty_scene(tmp_path, text):
     f.write_text(text)
     scene = load_scene(f)
     assert scene.room is None and scene.emitters == [] and scene.station is None
+
+
+@pytest.mark.parametrize("text, words", [
+    (b"room: {min: [", "not valid YAML: line 1, column 14: expected the node content"),
+    (b"room: \xff\n", "not UTF-8 text (byte 6)"),
+])
+def test_a_file_that_is_not_yaml_is_one_line(tmp_path, text, words):
+    f = tmp_path / "bad_scene.yaml"
+    f.write_bytes(text)
+    with pytest.raises(SceneError) as info:
+        load_scene(f)
+    message = str(info.value)
+    assert message.startswith(f"{f}: <top level>: {words}") and "\n" not in message, message
+
+
+@pytest.mark.parametrize("name, words", [("missing.yaml", "file not found"),
+                                         ("a" * 300 + ".yaml", "cannot be read"),
+                                         (".", "cannot be read (Is a directory)")])
+def test_a_scene_path_that_is_no_readable_file(tmp_path, name, words):
+    f = tmp_path / name
+    with pytest.raises(SceneError, match=r"<top level>: " + re.escape(words)):
+        load_scene(f)
+
+
+def test_a_key_with_a_line_break_is_shown_as_its_repr(tmp_path):
+    err = expect_error(tmp_path, '"col\\nour": red\n', "'col\\nour'", "unknown key")
+    assert "\n" not in str(err)
+
+
+def test_a_key_with_no_value_where_a_mapping_belongs(tmp_path):
+    # Drake's loader would assert on the None
+    expect_error(tmp_path, ROOM.replace("}", ", reflectance: }"), "room.reflectance",
+                 "missing value", "RoomReflectance")
 
 
 def test_unknown_key(tmp_path):
@@ -117,6 +151,11 @@ def test_a_mesh_file_without_triangles(tmp_path):
     (tmp_path / "empty.obj").write_text("# no faces\n")
     text = ROOM + "meshes:\n  - {file: empty.obj}\n"
     expect_error(tmp_path, text, "meshes[0].file", "empty.obj", "no triangles")
+
+
+def test_a_mesh_file_name_too_long_for_the_file_system(tmp_path):
+    text = ROOM + f"meshes:\n  - {{file: {'a' * 300}.obj}}\n"
+    expect_error(tmp_path, text, "meshes[0].file", "not found")
 
 
 def test_emitter_inside_box(tmp_path):
