@@ -68,7 +68,27 @@ def step_advance(params, roles, reading, s, obs):
     if math.isfinite(s.leg_goal_m):
         speed = _slowing_speed(params, speed, s.leg_goal_m - s.leg_travel_m)
     c, sn = math.cos(roles.single_az_rad), math.sin(roles.single_az_rad)
-    return s, command(params, s, obs, v_xy=(speed * c, speed * sn))
+    vz = _glide_vz(params, roles, reading, s, obs, speed, background) if roles.glide else None
+    if vz is not None:  # what later phases hold is where the glide has got to
+        s = replaced(s, altitude_ref_m=max(obs.est.altitude_m, advance.glide_floor_m))
+    return s, command(params, s, obs, v_xy=(speed * c, speed * sn), vz=vz)
+
+
+def _glide_vz(params, roles, reading, s, obs, speed_m_s: float, background_v):
+    """m/s, aira3d's vertical speed along the approach (<= 0), or None to hold the
+    altitude: the bulb not in sight below, the motorized PD aimed too shallow for its
+    tilt to give the slope, or the glide floor reached (AdvanceParams.glide_*)."""
+    advance = params.advance
+    above_floor = obs.est.altitude_m - advance.glide_floor_m
+    if above_floor <= 0.0 or obs.tilt < advance.glide_min_tilt_rad:
+        return None
+    _, down = single_and_down_levels(roles, s, background_v)
+    if down < params.noise_floor_v(reading):
+        return None
+    sink = advance.glide_fraction * speed_m_s * math.tan(obs.tilt)
+    # Never faster than the final descent; near the floor, the altitude hold's own
+    # approach, so it levels off there without overshoot.
+    return -min(sink, params.descent.speed_m_s, params.hold.altitude_gain_1_s * above_floor)
 
 
 def _watch_for_los_jump(params, roles, reading, s, obs):

@@ -114,6 +114,20 @@ class AdvanceParams:
     # E ~ 1/d^n along the approach: 2 for a PD aimed at a point source whose intensity
     # does not change over the approach (the hint d(tilt)/dt = tan(tilt)/n d(lnE)/dt).
     irradiance_distance_exponent: float = 2.0
+    # Rig aira3d (rigs.Rig.descend_on_approach), the paper's future work "descending
+    # while travelling": once the bulb is in sight below (the downward PDs above the
+    # noise floor) and the motorized PD is aimed at least glide_min_tilt_rad down, the
+    # advance descends at glide_fraction of the line of sight's slope, tan(tilt), never
+    # faster than the final descent, and levels off at glide_floor_m. Below 1 the path
+    # stays above the line of sight (h ~ r^fraction), so it reaches the floor height
+    # before it reaches the pad. The floor is where the array leg starts: 0.9 m, within
+    # the 0.8-1.2 m the paper's array legs flew from. Lower, its 1 % equality tolerance
+    # is a smaller offset than the drift holds still, and the descent commits at the
+    # PDs' saturation (~0.45 m) before it has centred: a 0.6 m floor left 3 of 36 LOS
+    # starts off the pad (docs/guidance.md, "aira3d").
+    glide_fraction: float = 0.8
+    glide_min_tilt_rad: float = math.radians(15.0)
+    glide_floor_m: float = 0.9
     # s, least-squares window for d(ln E)/dt: 25 samples at 25 Hz; the slope's noise
     # falls as window^-1.5 while the lag grows only as window/2.
     slope_window_s: float = 1.0

@@ -17,6 +17,8 @@ Rigs (the paper's configurations, sections "Photodiode Sensing Configurations" a
 - ``aira``: a motorized PD at the front plus two downward PDs, the three on an
   equilateral triangle 4 cm from the centre ("Three PDs are placed 4cm from the center
   of the drone as equilateral triangle"; "One Motorized PD is attached at the front").
+- ``aira3d``: the same photodiodes; its law descends along the approach once the bulb
+  is in sight below (the paper's future work, "descending while travelling").
 - ``arpdN`` (``arpd3``, ``arpd6``, any N >= 2): N downward PDs evenly on a 4 cm circle,
   the first at the front.
 - ``spd``: one fixed off-centre PD 4 cm forward, tilted 45 deg down (see make_rig).
@@ -68,6 +70,10 @@ class Rig:
     name: str = ""
     law: str = ""  # one of LAWS
     mounts: list[PhotodiodeMount] = dataclasses.field(default_factory=list)
+    # Law aira only: descend along the approach once the bulb is in sight below, rather
+    # than advance at constant altitude and descend over the pad (rig aira3d;
+    # AdvanceParams.glide_*).
+    descend_on_approach: bool = False
 
 
 def _circle_point(radius_m: float, azimuth_rad: float) -> list[float]:
@@ -75,7 +81,7 @@ def _circle_point(radius_m: float, azimuth_rad: float) -> list[float]:
 
 
 def valid_rig_names() -> str:
-    return "aira, spd, mpd, arpd3, arpd6, arpdN (any N >= 2), apriltag"
+    return "aira, aira3d, spd, mpd, arpd3, arpd6, arpdN (any N >= 2), apriltag"
 
 
 def make_rig(name: str, radius_m: float = 0.04) -> Rig:
@@ -94,12 +100,12 @@ def make_rig(name: str, radius_m: float = 0.04) -> Rig:
     """
     if radius_m <= 0:
         raise ValueError(f"radius_m must be > 0, got {radius_m}")
-    if name == "aira":
+    if name in ("aira", "aira3d"):
         mounts = [PhotodiodeMount("motorized_front", _circle_point(radius_m, 0.0),
                                   [1.0, 0.0, 0.0], motorized=True)]
         for label, az in (("down_left", 2 * math.pi / 3), ("down_right", -2 * math.pi / 3)):
             mounts.append(PhotodiodeMount(label, _circle_point(radius_m, az), list(_DOWN_B)))
-        return Rig(name, "aira", mounts)
+        return Rig(name, "aira", mounts, descend_on_approach=name == "aira3d")
     if name == "mpd":
         return Rig(name, "mpd", [PhotodiodeMount(
             "motorized_front", _circle_point(radius_m, 0.0), [1.0, 0.0, 0.0], motorized=True)])
@@ -225,6 +231,9 @@ def rig_problems(rig: Rig) -> list[tuple[str, str]]:
     if law_problem[0]:
         problems.append(("mounts", f"{law_problem[1]}; got {fixed} fixed and "
                                    f"{len(motorized)} motorized"))
+    if rig.descend_on_approach and rig.law != "aira":
+        problems.append(("descend_on_approach", f"only law aira descends on its approach, "
+                                                f"not {rig.law}"))
     return problems
 
 

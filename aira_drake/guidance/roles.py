@@ -27,6 +27,7 @@ class RigRoles:
     single_az_rad: float  # rad, azimuth in B of the single PD's outward direction
     motorized: bool  # the single PD rides the servo
     frames: rigs.RigFrames  # the PDs' positions and tilt-dependent normals in B
+    glide: bool = False  # descend along the approach (rig.descend_on_approach)
 
 
 def rig_roles(rig: Rig) -> RigRoles:
@@ -45,7 +46,7 @@ def rig_roles(rig: Rig) -> RigRoles:
     down = tuple(i for i in range(n) if i != single) if rig.law == "aira" else ()
     array = tuple(range(n)) if rig.law == "aira" else ()
     return RigRoles(rig, rig.law, single, down, array, az, rig.mounts[single].motorized,
-                    frames)
+                    frames, glide=rig.descend_on_approach)
 
 
 def array_ready(roles: RigRoles, tilt_rad: float, tilt_tolerance_rad: float) -> bool:

@@ -78,7 +78,8 @@ def test_radius_and_normalisation():
 
 @pytest.mark.parametrize("name", ["arpd1", "arpd", "ArPD3", "camera", ""])
 def test_unknown_rigs_are_rejected_with_the_valid_names(name):
-    with pytest.raises(ValueError, match="valid rigs: aira, spd, mpd, arpd3, arpd6, arpdN"):
+    with pytest.raises(ValueError,
+                       match="valid rigs: aira, aira3d, spd, mpd, arpd3, arpd6, arpdN"):
         rigs.make_rig(name)
 
 

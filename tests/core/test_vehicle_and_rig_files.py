@@ -98,6 +98,8 @@ RIGHT = _mount("right", [-0.02, -0.035, -0.02])
      "mounts[1].n_B", "non-zero"),
     (rigs.Rig("r", "magic", [LEFT, RIGHT]), "law", "unknown law 'magic'"),
     (rigs.Rig("r", "", [LEFT, RIGHT]), "law", "missing"),
+    (rigs.Rig("r", "arpd", [LEFT, RIGHT], descend_on_approach=True), "descend_on_approach",
+     "only law aira"),
 ])
 def test_a_bad_layout_ends_in_one_error_naming_its_key(rig, key, words):
     with pytest.raises(SceneError) as e:

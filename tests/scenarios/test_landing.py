@@ -8,7 +8,7 @@ import pytest
 
 from aira_drake.scenario import Scenario
 from aira_drake.typed_yaml import SceneError
-from systems.run.episode_runner import run_episode
+from systems.run.episode_runner import run_episode, simulate_episode
 
 REPO = Path(__file__).resolve().parents[2]
 HALL = str(REPO / "scenes" / "los_hall.yaml")
@@ -64,6 +64,22 @@ def test_a_vehicle_and_a_rig_written_only_in_yaml_fly():
     assert result.outcome == "landed", result.summary_line()
     assert result.landing_error_m < 0.10
     assert (result.rig, result.vehicle) == (rig_file, vehicle_file)
+
+
+def test_aira3d_descends_on_its_approach_and_lands():
+    # From 3 m: aira advances at 1.1 m and starts the array leg there; aira3d glides
+    # once the bulb shows below and starts it near its glide floor (0.9 m).
+    start = [3.0 * math.cos(math.radians(30.0)), 3.0 * math.sin(math.radians(30.0)), 1.1]
+    heights = {}
+    for rig in ("aira", "aira3d"):
+        result, logs = simulate_episode(Scenario(scene_file=HALL, rig=rig, start=start,
+                                                 seed=5))
+        assert result.outcome == "landed", result.summary_line()
+        assert result.landing_error_m < 0.10
+        t, x = logs["log_drone_state"]
+        t_arpd = next(t0 for t0, phase in result.phases if phase == "arpd")
+        heights[rig] = float(np.interp(t_arpd, t, x[6]))
+    assert heights["aira"] > 1.05 and heights["aira3d"] < 0.97, heights
 
 
 def test_far_beyond_range_ends_lost_without_moving_away():
