@@ -75,6 +75,24 @@ def _key_text(key) -> str:
     return key if isinstance(key, str) and key and key.isprintable() else repr(key)
 
 
+def _exponent_hint(node) -> str:
+    """YAML 1.1 (PyYAML's) reads 1e-5, without a point in the mantissa, as text: say so
+    where that is what happened."""
+    if isinstance(node, str):
+        try:
+            value = float(node)
+        except ValueError:
+            return ""
+        if not (math.isfinite(value) and "e" in node.lower()):
+            return ""
+        mantissa, e, exponent = repr(value).partition("e")
+        if e and "." not in mantissa:
+            mantissa += ".0"
+        return (" (YAML reads a number with an exponent as text unless its mantissa has a "
+                f"point and its exponent a sign: write {mantissa}{e}{exponent})")
+    return ""
+
+
 def check_yaml_tree(node, schema, path: str, file) -> None:
     """Raises SceneError where `node` (raw YAML) does not fit `schema`."""
     origin = typing.get_origin(schema)
@@ -130,7 +148,8 @@ def check_yaml_tree(node, schema, path: str, file) -> None:
         return
     if schema is float:
         if isinstance(node, bool) or not isinstance(node, (int, float)):
-            raise SceneError(file, path, f"expected a number, got {node!r}")
+            raise SceneError(file, path, f"expected a number, got {node!r}"
+                             + _exponent_hint(node))
         if not math.isfinite(node):
             raise SceneError(file, path, f"expected a finite number, got {node!r}")
         return

@@ -102,6 +102,20 @@ def test_wrong_type_string_for_number(tmp_path):
                  "station.glass_transmittance", "expected a number", "'high'")
 
 
+@pytest.mark.parametrize("written, advice", [("1e-5", "write 1.0e-05"),
+                                              ("2.5e3", "write 2500.0"),
+                                              ("3E+2", "write 300.0")])
+def test_an_exponent_yaml_reads_as_text_gets_the_spelling_it_reads(tmp_path, written,
+                                                                    advice):
+    # PyYAML (YAML 1.1) takes 1e-5 and 2.5e3 for strings; the message says how to write
+    # them so that they are numbers.
+    expect_error(tmp_path, ROOM + f"station: {{glass_thickness_m: {written}}}\n",
+                 "station.glass_thickness_m", "expected a number", advice)
+    f = tmp_path / "fixed.yaml"
+    f.write_text(ROOM + f"station: {{glass_thickness_m: {advice.split()[-1]}}}\n")
+    assert load_scene(f).station.glass_thickness_m == float(written)
+
+
 def test_reflectance_above_one(tmp_path):
     text = ("room: {min: [-3, -3, 0], max: [3, 3, 3], "
             "reflectance: {floor: 0.3, ceiling: 0.8, walls: 1.2}}\n")
