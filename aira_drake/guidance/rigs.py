@@ -254,6 +254,8 @@ def resolve_rig(spec: "str | Rig", where="<scenario>", key: str = "rig") -> Rig:
     if isinstance(spec, Rig):
         rig = copy.deepcopy(spec)
     elif is_rig_file(spec):
+        if not Path(spec).is_file():
+            raise SceneError(where, key, f"rig file {spec} not found")
         where, key = spec, ""
         rig = load_typed_yaml(Path(spec), Rig)
     else:

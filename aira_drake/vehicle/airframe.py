@@ -193,6 +193,8 @@ def resolve_vehicle(spec: "str | VehicleParams", where="<scenario>",
     if isinstance(spec, VehicleParams):
         params = copy.deepcopy(spec)
     elif is_vehicle_file(spec):
+        if not Path(spec).is_file():
+            raise SceneError(where, key, f"vehicle file {spec} not found")
         where, key = spec, ""
         params = load_typed_yaml(Path(spec), VehicleParams)
     else:

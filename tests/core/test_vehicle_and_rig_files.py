@@ -128,7 +128,7 @@ def test_a_scenario_takes_inline_vehicles_and_rigs_and_files_beside_it(tmp_path)
     with pytest.raises(SceneError, match="rig.mounts: law arpd needs at least two"):
         load_scenario(f)
     f.write_text(f"scene_file: {HALL}\nvehicle: nowhere.yaml\n")
-    with pytest.raises(SceneError, match="nowhere.yaml: <top level>: file not found"):
+    with pytest.raises(SceneError, match=r"s.yaml: vehicle: vehicle file .*nowhere.yaml not"):
         load_scenario(f)
 
 
