@@ -100,7 +100,7 @@ def main(argv=None) -> int:
     numbers = coverage.map_summary(table)
     title = (f"{Path(args.scene).name}, rig {episodes[0].rig}, {args.height:g} m, "
              f"{numbers['landed']}/{numbers['episodes']} landed")
-    coverage.plot_coverage(scene, table, out / "coverage.png", title)
+    coverage.plot_coverage(scene, table, out / "coverage.png", title, height_m=args.height)
     print(summary.summary_line())
     print(f"{numbers['cells']} cells: {numbers['landed']} of {numbers['episodes']} episodes "
           f"landed ({100 * numbers['success_rate']:.0f} %); every episode landed in "

@@ -96,9 +96,11 @@ def map_summary(table: list[dict]) -> dict:
             "cells_all_landed": sum(1 for c in flown if c["landed"] == c["episodes"])}
 
 
-def plot_coverage(scene, table: list[dict], out_path, title: str = "") -> None:
+def plot_coverage(scene, table: list[dict], out_path, title: str = "",
+                  height_m: float | None = None) -> None:
     """Plan view: walls and obstacles, the station, each cell coloured by its success
-    rate with its mean landing time, and the failed outcomes marked."""
+    rate with its mean landing time, and the failed outcomes marked. With height_m,
+    only the obstacles at that height are drawn (a door's lintel would hide the door)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -109,10 +111,15 @@ def plot_coverage(scene, table: list[dict], out_path, title: str = "") -> None:
     if scene.room is not None:
         lo, hi = scene.room.min, scene.room.max
         ax.add_patch(Rectangle(lo[:2], hi[0] - lo[0], hi[1] - lo[1], fill=False, lw=2))
+    # Walls and obstacles over the cells (zorder 3), which may reach under them.
     for box in scene.boxes:
-        ax.add_patch(Polygon(_box_footprint(box), closed=True, color="0.45"))
+        if height_m is None or abs(height_m - box.center[2]) <= box.size[2] / 2:
+            ax.add_patch(Polygon(_box_footprint(box), closed=True, color="0.3", zorder=3))
     for mesh in scene.meshes:
-        ax.add_patch(Polygon(_mesh_footprint(mesh), closed=True, color="0.45"))
+        loaded = load_mesh_obstacle(mesh)
+        if height_m is None or loaded.bounds[0][2] <= height_m <= loaded.bounds[1][2]:
+            ax.add_patch(Polygon(_mesh_footprint(loaded), closed=True, color="0.3",
+                                 zorder=3))
     spacing = _spacing(table)
     cmap = plt.get_cmap("RdYlGn")
     for cell in table:
@@ -126,12 +133,12 @@ def plot_coverage(scene, table: list[dict], out_path, title: str = "") -> None:
         label = f"{cell['landed']}/{cell['episodes']}"
         if math.isfinite(cell["mean_landing_time_s"]):
             label += f"\n{cell['mean_landing_time_s']:.0f}s"
-        ax.text(x, y, label, ha="center", va="center", fontsize=6)
+        ax.text(x, y, label, ha="center", va="center", fontsize=6, zorder=4)
         if cell["failures"]:
-            ax.plot(x + spacing * 0.35, y + spacing * 0.35, "kx", ms=4)
+            ax.plot(x + spacing * 0.35, y + spacing * 0.35, "kx", ms=4, zorder=4)
     if scene.station is not None:
         sx, sy = scene.station.position[:2]
-        ax.plot(sx, sy, "b*", ms=14, label="station")
+        ax.plot(sx, sy, "b*", ms=14, label="station", zorder=5)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1))
     fig.colorbar(sm, ax=ax, label="landed / episodes")
     ax.plot([], [], "kx", label="a cell with failures")
@@ -160,8 +167,9 @@ def _box_footprint(box) -> np.ndarray:
     return corners @ np.array([[c, s], [-s, c]]) + np.asarray(box.center[:2])
 
 
-def _mesh_footprint(mesh) -> np.ndarray:
+def _mesh_footprint(loaded) -> np.ndarray:
+    """The convex hull of a world-frame trimesh's vertices in plan."""
     from scipy.spatial import ConvexHull
 
-    points = load_mesh_obstacle(mesh).vertices[:, :2]
+    points = loaded.vertices[:, :2]
     return points[ConvexHull(points).vertices]
