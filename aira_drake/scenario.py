@@ -24,7 +24,7 @@ from aira_drake.sensing.photodiode import Opt101Params
 from aira_drake.sensing.reading_filter import ReadingFilterParams, validate_reading_filter
 from aira_drake.scene.loading import load_scene
 from aira_drake.scene.placement import point_inside_box, start_pose
-from aira_drake.typed_yaml import SceneError, load_typed_yaml
+from aira_drake.typed_yaml import SceneError, is_yaml_file, load_typed_yaml
 from aira_drake.sensing.servo import ServoParams
 
 # Episode seeds lie in [0, SEED_LIMIT): numpy's SeedSequence refuses a negative one, and
@@ -121,9 +121,9 @@ def load_scenario(path: str | Path) -> Scenario:
     file = Path(path)
     scenario = load_typed_yaml(file, Scenario)
     scenario.scene_file = str(_relative_to(file, scenario.scene_file))
-    if isinstance(scenario.vehicle, str) and vehicle.is_vehicle_file(scenario.vehicle):
+    if isinstance(scenario.vehicle, str) and is_yaml_file(scenario.vehicle):
         scenario.vehicle = str(_relative_to(file, scenario.vehicle))
-    if isinstance(scenario.rig, str) and rigs.is_rig_file(scenario.rig):
+    if isinstance(scenario.rig, str) and is_yaml_file(scenario.rig):
         scenario.rig = str(_relative_to(file, scenario.rig))
     validate_scenario(scenario, file)
     return scenario

@@ -8,6 +8,7 @@ Drake's loader reports neither the file nor the key path (and would, for instanc
 iterate a string where a list was expected).
 """
 
+import copy
 import dataclasses
 import math
 import typing
@@ -196,3 +197,30 @@ def load_typed_yaml(file: Path, schema):
         raw, text = {}, "{}"
     check_yaml_tree(raw, schema, "", file)
     return yaml_load_typed(schema=schema, data=text)
+
+
+def is_yaml_file(spec: str) -> bool:
+    """A configuration string (a scenario's `vehicle` or `rig`) that names a YAML file
+    rather than something shipped by name."""
+    return spec.endswith((".yaml", ".yml"))
+
+
+def resolve_named_or_typed(spec, schema, by_name, problems, kind: str, where, key: str):
+    """A copy of what `spec` stands for: a shipped name (by_name(spec), which raises
+    ValueError for an unknown one), a YAML file of `schema`, or a `schema` instance
+    written inline. SceneError naming the key of the first of problems(value)."""
+    if isinstance(spec, schema):
+        value = copy.deepcopy(spec)
+    elif is_yaml_file(spec):
+        if not Path(spec).is_file():
+            raise SceneError(where, key, f"{kind} file {spec} not found")
+        where, key = spec, ""
+        value = load_typed_yaml(Path(spec), schema)
+    else:
+        try:
+            return by_name(spec)
+        except ValueError as e:
+            raise SceneError(where, key, str(e)) from None
+    for field, problem in problems(value):
+        raise SceneError(where, f"{key}.{field}" if key else field, problem)
+    return value

@@ -28,7 +28,7 @@ from aira_drake.scenario import (Scenario, load_scenario, resolved_start, seed_p
 from aira_drake.scene.loading import load_scene
 from aira_drake.scene.placement import start_pose
 from aira_drake.scene.schema import PAPER_SOURCE_NAMES
-from aira_drake.typed_yaml import SceneError, load_typed_yaml
+from aira_drake.typed_yaml import SceneError, is_yaml_file, load_typed_yaml
 from aira_drake.vehicle import airframe as vehicle
 
 # The Scenario fields the axes set; the rest of the base scenario applies to every episode.
@@ -101,13 +101,12 @@ def load_sweep_spec(path: str | Path) -> SweepSpec:
     elif spec.scenario is not None:
         spec.scenario.scene_file = str(base_dir / spec.scenario.scene_file)
     spec.scenes = [str(base_dir / s) for s in spec.scenes]
-    spec.rigs = [str(base_dir / r) if rigs.is_rig_file(r) else r for r in spec.rigs]
-    spec.vehicles = [str(base_dir / v) if vehicle.is_vehicle_file(v) else v
-                     for v in spec.vehicles]
+    spec.rigs = [str(base_dir / r) if is_yaml_file(r) else r for r in spec.rigs]
+    spec.vehicles = [str(base_dir / v) if is_yaml_file(v) else v for v in spec.vehicles]
     if spec.scenario is not None:
-        for field, is_file in (("rig", rigs.is_rig_file), ("vehicle", vehicle.is_vehicle_file)):
+        for field in ("rig", "vehicle"):
             value = getattr(spec.scenario, field)
-            if isinstance(value, str) and is_file(value):
+            if isinstance(value, str) and is_yaml_file(value):
                 setattr(spec.scenario, field, str(base_dir / value))
     return spec
 

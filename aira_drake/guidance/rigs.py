@@ -27,15 +27,13 @@ Rigs (the paper's configurations, sections "Photodiode Sensing Configurations" a
   an AprilTag on the pad (aira_drake.sensing.camera, aira_drake.guidance.apriltag_law).
 """
 
-import copy
 import dataclasses
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 
-from aira_drake.typed_yaml import SceneError, load_typed_yaml
+from aira_drake.typed_yaml import resolve_named_or_typed
 
 LAWS = ("arpd", "spd", "mpd", "aira", "apriltag")  # guidance law a rig is flown with
 
@@ -243,29 +241,10 @@ def validate_rig(rig: Rig) -> None:
         raise ValueError(f"rig '{rig.name}': {key}: {problem}")
 
 
-def is_rig_file(spec: str) -> bool:
-    """A scenario's `rig` string names a YAML file rather than a shipped rig."""
-    return spec.endswith((".yaml", ".yml"))
-
-
 def resolve_rig(spec: "str | Rig", where="<scenario>", key: str = "rig") -> Rig:
     """The rig `spec` stands for: a shipped rig's name, a rig file (scenes/rigs/*.yaml)
     or a Rig written inline. Raises SceneError naming the key of the first problem."""
-    if isinstance(spec, Rig):
-        rig = copy.deepcopy(spec)
-    elif is_rig_file(spec):
-        if not Path(spec).is_file():
-            raise SceneError(where, key, f"rig file {spec} not found")
-        where, key = spec, ""
-        rig = load_typed_yaml(Path(spec), Rig)
-    else:
-        try:
-            return make_rig(spec)
-        except ValueError as e:
-            raise SceneError(where, key, str(e)) from None
-    for field, problem in rig_problems(rig):
-        raise SceneError(where, f"{key}.{field}" if key else field, problem)
-    return rig
+    return resolve_named_or_typed(spec, Rig, make_rig, rig_problems, "rig", where, key)
 
 
 def rig_label(spec: "str | Rig") -> str:

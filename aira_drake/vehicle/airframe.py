@@ -18,11 +18,10 @@ it, and the flight control law (:mod:`aira_drake.vehicle.control`) commands it.
 import copy
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
-from aira_drake.typed_yaml import SceneError, load_typed_yaml
+from aira_drake.typed_yaml import resolve_named_or_typed
 
 
 # Drake's UniformGravityFieldElement default strength, m/s^2.
@@ -180,31 +179,13 @@ def vehicle_params(name: str) -> VehicleParams:
     return copy.deepcopy(_VEHICLES[name])
 
 
-def is_vehicle_file(spec: str) -> bool:
-    """A scenario's `vehicle` string names a YAML file rather than a shipped vehicle."""
-    return spec.endswith((".yaml", ".yml"))
-
-
 def resolve_vehicle(spec: "str | VehicleParams", where="<scenario>",
                     key: str = "vehicle") -> VehicleParams:
     """A copy of the parameters `spec` stands for: a shipped vehicle's name, a vehicle
     file (scenes/vehicles/*.yaml), or a VehicleParams written inline. Raises SceneError
     naming the key of the first parameter no quadrotor could fly with."""
-    if isinstance(spec, VehicleParams):
-        params = copy.deepcopy(spec)
-    elif is_vehicle_file(spec):
-        if not Path(spec).is_file():
-            raise SceneError(where, key, f"vehicle file {spec} not found")
-        where, key = spec, ""
-        params = load_typed_yaml(Path(spec), VehicleParams)
-    else:
-        try:
-            return vehicle_params(spec)
-        except ValueError as e:
-            raise SceneError(where, key, str(e)) from None
-    for field, problem in vehicle_problems(params):
-        raise SceneError(where, f"{key}.{field}" if key else field, problem)
-    return params
+    return resolve_named_or_typed(spec, VehicleParams, vehicle_params, vehicle_problems,
+                                  "vehicle", where, key)
 
 
 def vehicle_label(spec: "str | VehicleParams") -> str:
