@@ -127,28 +127,6 @@ def guidance_step(params: GuidanceParams, roles: RigRoles, reading: ReadingConst
     return replaced(s, last_tilt_cmd_rad=command.tilt_rad), command
 
 
-# What a relay handover keeps of the law's memory: the dead-reckoned position, the
-# servo's last command and the record of what the law did (relay_handover). The rest
-# starts afresh; the next step's observation sets the held altitude, heading and
-# reading filter as on the first step of an episode (state.observed).
-_KEPT_AT_HANDOVER = ("history", "position_xy_m", "last_tilt_cmd_rad", "los_jumps",
-                     "retries", "retry_times", "holds")
-
-# The phase in which the law, centred over its beacon, would start down: there a relay
-# beacon hands over to the next one.
-HANDOVER_PHASE = "descend"
-
-
-def relay_handover(params: GuidanceParams, roles: RigRoles, reading: ReadingConstants,
-                   state: GuidanceState) -> GuidanceState:
-    """The state that starts the next leg of a relay route, over the relay just
-    reached: the law's initial phase and memory (a fresh search on the next beacon's
-    readings, whose levels have nothing to do with the last one's), keeping
-    _KEPT_AT_HANDOVER."""
-    fresh = initial_guidance_state(params, roles, reading)
-    return replaced(fresh, **{name: getattr(state, name) for name in _KEPT_AT_HANDOVER})
-
-
 def guidance_report(state: GuidanceState) -> GuidanceReport:
     """What the law did besides flying: line-of-sight jumps, retries, holds, abort."""
     return GuidanceReport(los_jumps_s=tuple(state.los_jumps),

@@ -7,7 +7,7 @@ from pydrake.systems.framework import LeafSystem
 
 from aira_drake import frames
 from aira_drake.evaluation.episode import height_above_support_m
-from aira_drake.guidance import photodiode_law
+from aira_drake.guidance import photodiode_law, relay
 from aira_drake.guidance.commands import Command
 from aira_drake.guidance.law_interface import GuidanceReport
 from aira_drake.guidance.params import GuidanceParams
@@ -48,10 +48,11 @@ class Guidance(LeafSystem):
     tilt_command: (1,) rad. phase: (1,) index into `phase_names`
     (aira_drake.guidance.state.PHASES).
 
-    Relay route (route_channels, with the lock-in receiver): the law follows the
-    readings of route_channels[0] first; when it starts its descent over that beacon
-    (photodiode_law.HANDOVER_PHASE) it starts a fresh search on the next channel
-    (photodiode_law.relay_handover), until the last, the landing beacon.
+    Relay route (route_channels, with the lock-in receiver; aira_drake.guidance.relay):
+    the law follows the readings of route_channels[0] first; when it starts its descent
+    over that beacon (relay.HANDOVER_PHASE) it starts a fresh search on the next channel
+    (relay.relay_handover), until the last, the landing beacon. While it searches, the
+    downward photodiodes keep centring on the relay just reached (relay.held_over_relay).
     """
 
     phase_names = PHASES
@@ -126,24 +127,29 @@ class Guidance(LeafSystem):
     def _update(self, context, state):
         params = context.get_abstract_parameter(self._params_index).get_value()
         stored = context.get_abstract_state(self._memory_index).get_value()
-        readings = np.array(self._readings_port.Eval(context))
+        all_readings = np.array(self._readings_port.Eval(context))
+        estimate = self.estimate(self._state_port.Eval(context))
         leg = stored.leg
-        if self._route:
-            channel = self._route[leg]
-            readings = readings[channel * self._n:(channel + 1) * self._n]
+        readings = self._channel_readings(all_readings, leg) if self._route else all_readings
         new_memory, command = photodiode_law.guidance_step(
             params, self._roles, self._reading, stored.state, readings,
-            float(self._tilt_port.Eval(context)[0]),
-            self.estimate(self._state_port.Eval(context)),
-            context.get_time(), self._dt)
+            float(self._tilt_port.Eval(context)[0]), estimate, context.get_time(), self._dt)
+        if self._route and leg > 0:
+            command = relay.held_over_relay(params, self._roles, self._reading, command,
+                                            self._channel_readings(all_readings, leg - 1),
+                                            estimate.altitude_m)
         if (self._route and leg < len(self._route) - 1
-                and new_memory.phase == photodiode_law.HANDOVER_PHASE):
-            new_memory = photodiode_law.relay_handover(params, self._roles, self._reading,
-                                                       new_memory)
+                and new_memory.phase == relay.HANDOVER_PHASE):
+            new_memory = relay.relay_handover(params, self._roles, self._reading, new_memory)
             command = _hold_command(new_memory.phase)
             leg += 1
         state.get_mutable_abstract_state(self._memory_index).set_value(
             _Memory(new_memory, command, leg))
+
+    def _channel_readings(self, all_readings, leg: int):
+        """(N,) V: the readings of the relay route's leg `leg`'s beacon."""
+        channel = self._route[leg]
+        return all_readings[channel * self._n:(channel + 1) * self._n]
 
     def law_state(self, context) -> GuidanceState:
         """The guidance law's memory (phase history, line-of-sight jumps, ...)."""
