@@ -6,6 +6,8 @@ keeps centring gently, returns to ``arpd`` if the readings part again, and below
 DescentParams.commit_altitude_m (or once a PD saturates) commits to the descent.
 """
 
+import math
+
 import numpy as np
 
 from aira_drake.guidance.commands import command
@@ -47,6 +49,8 @@ def step_arpd(params, roles, reading, s, obs):
     t = obs.t
     if not array_ready(roles, obs.tilt, params.hold.tilt_tolerance_rad):
         return s, command(params, s, obs, tilt=DOWNWARD_TILT_RAD)
+    if bool(np.any(obs.v[list(roles.array)] >= reading.saturation_v)):
+        return _climb_out_of_saturation(params, s, obs)
     above = s.filtered_v - backgrounds_v(roles, s, obs)  # (N,) V above each PD's zero
     f = above[list(roles.array)]
     level = float(f.mean())
@@ -64,21 +68,59 @@ def step_arpd(params, roles, reading, s, obs):
         s = entered(s, "descend", t)
         return s, command(params, s, obs, vz=-params.descent.speed_m_s)
     v_xy = arpd_velocity_H(roles.rig, params, above, obs.est.altitude_m, floor, roles.array)
-    s, v_xy = _with_centring_integral(params, s, v_xy, obs.dt)
+    s, v_xy = _with_centring_integral(params, s, v_xy, obs)
     return s, command(params, s, obs, v_xy=v_xy)
 
 
-def _with_centring_integral(params, s, v_p, dt, integrate: bool = True):
+def _climb_out_of_saturation(params, s, obs):
+    """Too low to centre: a saturated PD reads its clip level, so the array's readings
+    look equal and would start the descent wherever the drone is (it reached 0.44 m
+    over the bulb this way, 3-4 cm off, and came down on the glass's edge). Climb at
+    the descent's speed, holding the integral's drift correction, up to
+    CentringParams.saturated_climb_max_m; the held altitude is where the climb would
+    stop under the altitude hold (speed / gain above the drone), so that once the
+    readings come back the drone centres there instead of sinking back into
+    saturation."""
+    climb = params.descent.speed_m_s
+    top = params.centring.saturated_climb_max_m
+    ref = min(obs.est.altitude_m + climb / params.hold.altitude_gain_1_s, top)
+    s = replaced(s, tilt_cmd_rad=DOWNWARD_TILT_RAD, equal_since_s=math.nan,
+                 altitude_ref_m=max(ref, s.altitude_ref_m), centring_p_prev_m_s=np.zeros(0))
+    vz = climb if obs.est.altitude_m < top else None  # None: hold the altitude
+    return s, command(params, s, obs, v_xy=s.centring_integral_m_s, vz=vz)
+
+
+def _with_centring_integral(params, s, v_p, obs, integrate: bool = True,
+                            gain_scale: float = 1.0):
     """(state, v_p + the integral of the centring command, clamped). integrate=False
-    holds it (committed descent: saturating PDs make the gradient meaningless)."""
+    holds it (committed descent: saturating PDs make the gradient meaningless);
+    gain_scale: the one v_p was computed with (arpd_velocity_H).
+
+    It integrates while the drone holds still over the light although its velocity
+    loop has caught up with the last command: the signature of a drifting velocity
+    estimate, which the integral is there to absorb. v_p is the gain times the
+    displacement the array reads, so its change over the step, divided by the gain,
+    is the drone's speed relative to the light whatever the estimate says (not while
+    v_p is clipped at the speed cap, which hides it); the estimate's own velocity
+    against the last command says whether the loop has settled (not when an approach
+    starts from rest, or while it brakes). Both within
+    CentringParams.integral_still_below_m_s."""
     centring = params.centring
+    v_p = np.asarray(v_p, float)
     i = s.centring_integral_m_s
-    if integrate and float(np.linalg.norm(v_p)) < centring.integral_below_m_s:
-        i = i + centring.integral_rate_1_s * np.asarray(v_p) * dt
+    prev = s.centring_p_prev_m_s
+    if (integrate and prev.size
+            and float(np.linalg.norm(v_p)) < (1.0 - 1e-6) * centring.speed_max_m_s):
+        still = centring.integral_still_below_m_s
+        gain = gain_scale * centring.gain_1_s
+        light_speed = float(np.linalg.norm(v_p - prev)) / (obs.dt * gain)
+        settled = float(np.linalg.norm(obs.est.v_H[:2] - (prev + i))) < still
+        if light_speed < still and settled:
+            i = i + centring.integral_rate_1_s * v_p * obs.dt
     n = float(np.linalg.norm(i))
     if n > centring.integral_max_m_s:
         i = i * (centring.integral_max_m_s / n)
-    return replaced(s, centring_integral_m_s=i), v_p + i
+    return replaced(s, centring_integral_m_s=i, centring_p_prev_m_s=v_p), v_p + i
 
 
 def step_descend(params, roles, reading, s, obs):
@@ -100,9 +142,15 @@ def step_descend(params, roles, reading, s, obs):
         v_xy = arpd_velocity_H(roles.rig, params, above, obs.est.altitude_m,
                                params.noise_floor_v(reading), roles.array,
                                gain_scale=descent.centring_fraction)
-        s, v_xy = _with_centring_integral(params, s, v_xy, obs.dt, integrate=not committed)
+        s, v_xy = _with_centring_integral(params, s, v_xy, obs, integrate=not committed,
+                                          gain_scale=descent.centring_fraction)
     return s, command(params, s, obs, v_xy=v_xy, vz=-descent.speed_m_s)
 
 
 def step_landed(params, roles, reading, s, obs):
-    return s, command(params, s, obs, vz=-params.descent.speed_m_s, yaw_rate=0.0)
+    # Horizontally, the centring integral alone: it is the drift of the velocity
+    # estimate that the centring had absorbed, so the drone keeps holding still over
+    # the pad. Zero would be a step of the setpoint by that drift at the touchdown, a
+    # tilt just as the feet meet the glass, which tips a palm drone over.
+    return s, command(params, s, obs, v_xy=s.centring_integral_m_s,
+                      vz=-params.descent.speed_m_s, yaw_rate=0.0)

@@ -186,11 +186,22 @@ class CentringParams:
     # equal. The integral settles at b; gain_1_s / 4 makes r'' + k r' + k_i r = 0
     # critically damped (~5 s to absorb a bias step).
     integral_rate_1_s: float = 0.2
-    integral_max_m_s: float = 0.1  # m/s, clamp: a few times the drift expected
-    # m/s, integrate only while the P command is below this (conditional anti-windup:
-    # not during the approach, where it would wind up and overshoot); twice the
-    # ~3 cm/s bias expected over an episode (Disturbances.velocity_drift_m_s_sqrt_s).
-    integral_below_m_s: float = 0.06
+    # m/s, clamp: the drift the integral may have to absorb, 3 sigma on both axes of
+    # the velocity estimate's random walk over a 120 s episode (3 * 0.004 m/s/sqrt(s) *
+    # sqrt(120 s) * sqrt(2); Disturbances.velocity_drift_m_s_sqrt_s). It was 0.1 m/s,
+    # which left a drone whose drift reached 0.135 m/s after 80 s hovering 4 cm off the
+    # light, the readings 2.5 % apart, until the episode timed out (env3 with relays,
+    # north_west, seed 10). Wind-up is kept off by the hold-still condition below.
+    integral_max_m_s: float = 0.19
+    # m/s, integrate only while the drone holds still over the light: while the
+    # displacement the array reads changes slower than this (conditional anti-windup:
+    # not during the approach, where it would wind up and overshoot). It used to be a
+    # bound on the P command itself, which a bias above it (0.1 m/s after 60-100 s of
+    # drift; Disturbances.velocity_drift_m_s_sqrt_s) kept the integral from ever
+    # absorbing: the drone hovered 13 cm off the light with the readings never equal
+    # (docs/sweeps.md, the hall's timeouts). 6 cm/s: a fifth of the approach's speed
+    # cap, and ~5x the apparent speed that the readings' noise gives at 1 m.
+    integral_still_below_m_s: float = 0.06
     # (m + 3) for an order-m Lambertian source seen by downward PDs: grad ln E =
     # -(m + 3) r / d^2; the bulb is close to m = 1.
     log_gradient_factor: float = 4.0
@@ -201,6 +212,11 @@ class CentringParams:
     # while a reading was taken to carry 300 uV).
     equal_tolerance: float = 0.01
     equal_hold_s: float = 0.3  # s, readings equal this long before descending
+    # m above the surface, the highest the array climbs when a PD saturates while it
+    # centres (step_arpd: clipped readings look equal): the paper's array legs flew
+    # from 0.8-1.2 m. Saturated by daylight the array cannot centre at any height, and
+    # stops there.
+    saturated_climb_max_m: float = 1.2
 
 
 @dataclasses.dataclass

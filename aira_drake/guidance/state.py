@@ -125,6 +125,9 @@ class GuidanceState:
     # --- arpd and descend -------------------------------------------------------------
     # m/s in H, integral of the ArPD centring command (CentringParams.integral_*)
     centring_integral_m_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
+    # m/s in H, the last step's centring P command (empty before the first): its change
+    # tells whether the drone holds still over the light (descent._with_centring_integral)
+    centring_p_prev_m_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     # --- Recovery: searches started over (retries), and every hold as (t, reason) ---
     retries: int = 0
     retry_times: tuple = ()  # s
@@ -165,7 +168,7 @@ def entered(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceSt
         peak_level_v=0.0,
         stall_since_s=math.nan, switch_since_s=math.nan, equal_since_s=math.nan,
         dim_since_s=math.nan, overhead_probe=False, trend=TrendBreakState(),
-        trend_down=(), sidestep_left_m=0.0)
+        trend_down=(), sidestep_left_m=0.0, centring_p_prev_m_s=np.zeros(0))
     if phase == "arpd" and state.phase == "advance":  # a new approach: a fresh integral
         cleared["centring_integral_m_s"] = np.zeros(2)
     cleared.update(changes)

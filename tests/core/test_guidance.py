@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from aira_drake.frames import wrap_angle
-from aira_drake.guidance import photodiode_law, rigs
+from aira_drake.guidance import photodiode_law, relay, rigs
 from aira_drake.guidance.apriltag_law import APRILTAG_PHASES
+from aira_drake.guidance.commands import Command
 from aira_drake.guidance.descent import arpd_velocity_H
 from aira_drake.guidance.law_interface import GuidanceReport, law_phase_names
 from aira_drake.guidance.light_estimates import (arpd_direction_H, fit_yaw_lobe,
@@ -96,13 +97,16 @@ class Flight:
 
 
 def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=None,
-        ambient_v=0.0):
+        ambient_v=0.0, velocity_bias_W=(0.0, 0.0)):
+    """velocity_bias_W: (2,) m/s, the bias of the drone's horizontal velocity estimate
+    (its velocity loop tracks the estimate, so it moves at the command less the bias)."""
     rig = rigs.make_rig(rig_name)
     roles = rig_roles(rig)  # once, where the law is set up
     params = params or GuidanceParams()
     rng = np.random.default_rng(seed)
     p = np.array(start_W, float)
     v = np.zeros(3)
+    bias = np.array([velocity_bias_W[0], velocity_bias_W[1], 0.0])
     yaw, tilt = float(yaw0), 0.0
     state = photodiode_law.initial_guidance_state(params, roles, READING)
     alpha = 1.0 - math.exp(-DT_S / VELOCITY_TAU_S)
@@ -110,7 +114,7 @@ def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=No
     for k in range(int(t_max_s / DT_S)):
         t = k * DT_S
         estimate = Estimate(altitude_m=p[2] - support_z(p), yaw_rad=wrap_angle(yaw),
-                            v_H=rz(yaw).T @ v)
+                            v_H=rz(yaw).T @ (v + bias))
         state, cmd = photodiode_law.guidance_step(
             params, roles, READING, state,
             readings_v(rig, p, yaw, tilt, rng, power_scale, ambient_v), tilt, estimate, t,
@@ -120,7 +124,7 @@ def fly(rig_name, start_W, yaw0, seed, power_scale=1.0, t_max_s=120.0, params=No
             traj.append([p[0], p[1], p[2], yaw, tilt])
             step_phases.append(state.phase)
             break
-        v = v + alpha * (rz(yaw) @ cmd.v_H - v)
+        v = v + alpha * (rz(yaw) @ cmd.v_H - bias - v)
         p = p + v * DT_S
         yaw += cmd.yaw_rate_rad_s * DT_S
         tilt += float(np.clip(cmd.tilt_rad - tilt, -SERVO_RATE_RAD_S * DT_S,
@@ -272,6 +276,36 @@ def test_arpd_lands_within_10_cm(rig_name, distance_m):
         assert flight.outcome == "landed", flight.phases
         assert flight.landing_error_m < 0.10
         assert flight.phases == ["arpd", "descend", "landed"]
+
+
+@pytest.mark.parametrize("bias_m_s", [0.03, 0.1])
+def test_arpd_absorbs_a_drifting_velocity_estimate_and_lands(bias_m_s):
+    """With the velocity estimate biased, a proportional centring hovers bias / gain off
+    the light (12 cm at 0.1 m/s) with the readings never equal. The integral absorbs
+    the bias because it runs whenever the drone holds still over the light, however
+    large the P command that holds it there (it used to run only while that command was
+    under 6 cm/s, and 0.1 m/s of drift, reached after 60-100 s of flight, timed out)."""
+    for seed in range(2):
+        az = 1.3 + 2.0 * seed
+        bias = bias_m_s * np.array([math.cos(az), math.sin(az)])
+        flight = fly("arpd3", [0.2, -0.1, 1.1], 0.3 * seed, seed, t_max_s=40.0,
+                     velocity_bias_W=bias)
+        assert flight.outcome == "landed", flight.phases
+        assert flight.landing_error_m < 0.05
+
+
+def test_arpd_climbs_out_of_saturation_before_it_trusts_equal_readings():
+    """Starting low over the pad, 6 cm off, every PD reads its clip level: equal, so a
+    law that trusted them would descend where it is. It climbs until the readings come
+    back, centres there, and lands near the centre."""
+    start = [0.06, 0.0, PAD_Z_M + 0.15]
+    rig = rigs.make_rig("arpd3")
+    assert np.all(readings_v(rig, np.array(start), 0.0, 0.0, np.random.default_rng(0))
+                  >= READING.saturation_v)
+    flight = fly("arpd3", start, 0.0, 0, t_max_s=40.0)
+    assert flight.outcome == "landed", flight.phases
+    assert flight.trajectory[:, 2].max() > start[2] + 0.1  # it climbed
+    assert flight.landing_error_m < 0.03
 
 
 @pytest.mark.parametrize("distance_m", [1.0, 3.0, 6.0, 10.0])
@@ -621,7 +655,7 @@ def test_a_relay_handover_starts_a_fresh_search_and_keeps_the_record():
                 12.0),
         altitude_ref_m=1.1, filtered_v=np.full(3, 0.4), position_xy_m=np.array([3.0, 1.0]),
         los_jumps=(7.5,), retries=1, retry_times=(4.0,), background_v=0.2)
-    fresh = photodiode_law.relay_handover(params, roles, READING, flown)
+    fresh = relay.relay_handover(params, roles, READING, flown)
     assert fresh.phase == "yaw_sweep"
     assert fresh.history == flown.history  # the next observation adds the new phase
     np.testing.assert_array_equal(fresh.position_xy_m, [3.0, 1.0])
@@ -629,3 +663,72 @@ def test_a_relay_handover_starts_a_fresh_search_and_keeps_the_record():
     # the levels of the last beacon are forgotten; the first step re-reads them
     assert math.isnan(fresh.altitude_ref_m) and fresh.filtered_v.size == 0
     assert fresh.background_v == READING.dark_v
+
+
+def _relay_hold_v_H(p_WB, yaw, phase="yaw_sweep", rng=None):
+    """(3,) m/s: a hovering search command with the hold over a relay at the origin
+    (the harness's bulb) added, the AIRA rig at p_WB, heading yaw, servo side-facing."""
+    params, roles = GuidanceParams(), rig_roles(rigs.resolve_rig("aira"))
+    rng = rng if rng is not None else np.random.default_rng(0)
+    hover = Command(v_H=np.zeros(3), yaw_rate_rad_s=0.5, tilt_rad=0.0,
+                                   phase=phase)
+    v = readings_v(roles.rig, np.asarray(p_WB, float), yaw, 0.0, rng)
+    held = relay.held_over_relay(params, roles, READING, hover, v, p_WB[2] - PAD_Z_M)
+    assert held.yaw_rate_rad_s == hover.yaw_rate_rad_s and held.tilt_rad == 0.0
+    return held.v_H
+
+
+def test_the_hold_over_a_relay_centres_along_the_downward_pair():
+    """AIRA's two downward PDs lie along body y: 10 cm off the relay along it, the hold
+    flies back at the centring law's speed; along body x it cannot see the offset."""
+    params = GuidanceParams()
+    v = _relay_hold_v_H([0.0, 0.10, 1.1], 0.0)
+    assert v[1] < -0.5 * params.centring.gain_1_s * 0.10 and abs(v[0]) < 1e-9
+    assert v[2] == 0.0
+    turned = _relay_hold_v_H([0.10, 0.0, 1.1], 0.5 * math.pi)  # body y is world -x
+    assert turned[1] > 0.5 * params.centring.gain_1_s * 0.10  # +y_H: towards world -x
+    np.testing.assert_allclose(_relay_hold_v_H([0.10, 0.0, 1.1], 0.0)[:2], 0.0, atol=1e-3)
+    for phase in ("advance", "arpd", "descend", "lost"):  # only while searching
+        np.testing.assert_array_equal(_relay_hold_v_H([0.0, 0.10, 1.1], 0.0, phase), 0.0)
+
+
+def test_a_search_held_over_its_relay_does_not_creep_sideways_with_the_drift():
+    """The 7.5 s search after a handover (a 4 s yaw turn, then the heading of the next
+    beacon held, here world x) with a 5 cm/s velocity-estimate bias: hovering on the
+    estimate alone creeps 0.3 m across the next leg's path. Held over the relay, the
+    downward pair (along body y, across the path once the heading is held) keeps the
+    cross-track offset at the proportional hold's bias / gain; along the path it cannot see, and that offset
+    only moves the leg's start along its own line."""
+    bias_W = np.array([0.03, 0.04])  # m/s, what the drone moves at when told to hover
+    rng = np.random.default_rng(3)
+    cross_track = {}
+    for hold in (False, True):
+        p, yaw = np.array([0.0, 0.0, 1.1]), 0.0
+        v_W = np.zeros(2)
+        for step in range(int(7.5 / DT_S)):
+            yaw_rate = 2.0 * math.pi / 4.0 if step * DT_S < 4.0 else 0.0
+            v_cmd_H = (_relay_hold_v_H(p, yaw, rng=rng)[:2] if hold else np.zeros(2))
+            target_W = rz(yaw)[:2, :2] @ v_cmd_H + bias_W
+            v_W += (target_W - v_W) * DT_S / VELOCITY_TAU_S
+            p[:2] += v_W * DT_S
+            yaw += yaw_rate * DT_S
+        cross_track[hold] = abs(float(p[1]))
+    assert cross_track[False] > 0.25
+    # a proportional hold settles bias / gain off (5 cm here), not more
+    assert cross_track[True] < bias_W[1] / GuidanceParams().centring.gain_1_s + 0.01
+
+
+def test_the_landed_phase_keeps_the_drift_the_centring_absorbed():
+    """At touchdown the horizontal setpoint stays what held the drone still over the
+    pad, the centring integral (the velocity estimate's drift), not a step to zero."""
+    params, roles = GuidanceParams(), rig_roles(rigs.resolve_rig("aira"))
+    landed = replaced(
+        entered(photodiode_law.initial_guidance_state(params, roles, READING), "landed",
+                30.0),
+        altitude_ref_m=1.1, filtered_v=np.full(3, 3.0),
+        centring_integral_m_s=np.array([0.03, -0.02]))
+    est = Estimate(altitude_m=0.01, yaw_rad=0.0, v_H=np.zeros(3))
+    _, cmd = photodiode_law.guidance_step(params, roles, READING, landed, np.full(3, 3.0),
+                                          math.pi / 2, est, 30.04, DT_S)
+    assert cmd.phase == "landed"
+    np.testing.assert_array_equal(cmd.v_H, [0.03, -0.02, -params.descent.speed_m_s])

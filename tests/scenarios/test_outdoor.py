@@ -101,11 +101,10 @@ def test_outdoor_field_is_the_indoor_one_plus_a_dc_offset():
     assert np.all(_volts(bare_day) > v_sat)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 13: on the realistic defaults ArPD-3 touches down 32 cm off the pad; it "
-    "lands without the velocity drift (0.9 cm) or without the altimeter and its burst "
-    "filter (4.3 cm); why the two together fail in daylight is not investigated"))
 def test_downward_array_lands_outdoors_with_filters_and_misses_without():
+    # On the realistic defaults it touched down 32 cm off the pad until the centring's
+    # integral ran whenever the drone held still over the light (session 12,
+    # docs/guidance.md "Centring with a drifting estimate"); it was an xfail till then.
     kwargs = dict(scene_file=str(OUTDOOR), rig="arpd3", start=[0.5, 0.1, 1.1], seed=1,
                   duration_s=40.0)
     filtered = run_episode(Scenario(**kwargs))
@@ -118,8 +117,8 @@ def test_downward_array_lands_outdoors_with_filters_and_misses_without():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 13: on the realistic defaults AIRA times out outdoors (40 s); likely the "
-    "same as the ArPD-3 case above, not investigated"))
+    "issue 13: on the realistic defaults AIRA times out outdoors (40 s); not "
+    "investigated (the ArPD-3 case above lands since session 12's centring changes)"))
 def test_aira_lands_outdoors_with_filters():
     # Daylight's tilt dependence (a side-facing PD sees half sky, a downward one the
     # darker ground: 1.4 V against the bulb's ~25 mV at 3 m) makes guidance sweep the
