@@ -161,14 +161,16 @@ MAX_VZ_INTEGRAL_G = 0.2
 
 def rotor_thrusts_with_integral(params: VehicleParams, gains: FlightControllerGains, R_WB,
                                 w_WB_W, v_WB_W, v_sp_H, yaw_des: float, yaw_rate_sp: float,
-                                gravity_m_s2: float, integral, dt: float):
+                                gravity_m_s2: float, integral, dt: float,
+                                horizontal: bool = True):
     """((4,) N rotor thrusts, next integral (4,)): rotor_thrusts_for_setpoint plus the
     integral action. integral = [attitude error accumulated so far (3, rad s, body
     axes), vertical velocity error accumulated (m)], advanced by dt and clipped to
-    +-MAX_INTEGRAL_RAD_S and +-MAX_VZ_INTEGRAL_G g / k_vi."""
+    +-MAX_INTEGRAL_RAD_S and +-MAX_VZ_INTEGRAL_G g / k_vi. horizontal=False commands no
+    horizontal acceleration (attitude level; the land detector's ground contact)."""
     thrust, torque, _, _, _, _, errors = _cascade(params, gains, R_WB, w_WB_W, v_WB_W,
                                                   v_sp_H, yaw_des, yaw_rate_sp,
-                                                  gravity_m_s2, integral)
+                                                  gravity_m_s2, integral, horizontal)
     k_vi = gains.velocity_z_integral_gain_1_s2
     lims = [MAX_INTEGRAL_RAD_S] * 3 + [MAX_VZ_INTEGRAL_G * gravity_m_s2 / k_vi
                                        if k_vi > 0 else 0.0]
@@ -203,7 +205,7 @@ def hover_trim_integral(params: VehicleParams, gains: FlightControllerGains, mot
 
 
 def _cascade(params, gains, R_WB, w_WB_W, v_WB_W, v_sp_H, yaw_des, yaw_rate_sp, g,
-             integral=(0.0, 0.0, 0.0, 0.0)):
+             integral=(0.0, 0.0, 0.0, 0.0), horizontal=True):
     # cascaded_control on Python floats and lists: it runs at the controller rate in the
     # simulation, where numpy's per-call overhead on 3-vectors would dominate (~10x).
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_WB
@@ -220,8 +222,11 @@ def _cascade(params, gains, R_WB, w_WB_W, v_WB_W, v_sp_H, yaw_des, yaw_rate_sp, 
         vx, vy, vz = k * vx, k * vy, k * vz
     # 2. Acceleration and specific thrust, limited.
     k_xy, k_z = gains.velocity_xy_gain_1_s, gains.velocity_z_gain_1_s
-    ax = k_xy * (vx - v_WB_W[0])
-    ay = k_xy * (vy - v_WB_W[1])
+    if horizontal:
+        ax = k_xy * (vx - v_WB_W[0])
+        ay = k_xy * (vy - v_WB_W[1])
+    else:
+        ax = ay = 0.0
     ez = vz - v_WB_W[2]
     az = k_z * ez + gains.velocity_z_integral_gain_1_s2 * integral[3]
     max_lift = MAX_LIFT_FRACTION * 4.0 * params.max_thrust_per_rotor_n / m

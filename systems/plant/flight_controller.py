@@ -11,9 +11,11 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from aira_drake import frames
 from aira_drake.scene import schema as scene_mod
 from aira_drake.vehicle.airframe import VehicleParams, hover_thrust_per_rotor_n
+from aira_drake.vehicle import land_detector
 from aira_drake.vehicle.control import (FlightControllerGains, advance_yaw_setpoint,
                                         hover_trim_integral, rotor_thrusts_with_integral,
                                         yaw_of)
+from aira_drake.vehicle.land_detector import LandDetectorParams
 from systems.plant.quadrotor import (DEFAULT_PLANT_TIME_STEP_S, AddFlightPlant, AddQuadrotor,
                                ConnectQuadrotorToPlant, QuadrotorHandles)
 from systems.plant.scene_plant import AddSceneToPlant
@@ -50,14 +52,22 @@ class FlightController(LeafSystem):
     integrates the yaw-rate setpoint and is initialised to the heading at
     initialisation, and the integrated attitude error (3, rad s, body axes) and
     vertical velocity error (1, m) of the integral action (FlightControllerGains);
-    initial_integral sets its default (vehicle.hover_trim_integral: trimmed in hover). A periodic update at rate_hz evaluates
-    the control law.
+    initial_integral sets its default (vehicle.hover_trim_integral: trimmed in hover),
+    and the land detector's stage and the time its condition has held (2;
+    aira_drake.vehicle.land_detector: at touchdown the controller stops commanding
+    horizontal thrust, then stops the motors, as flight stacks do; land_detector=None
+    flies on against the ground). A periodic update at rate_hz evaluates the control
+    law.
     """
 
     def __init__(self, params: VehicleParams, gains: FlightControllerGains | None = None,
                  rate_hz: float = DEFAULT_CONTROLLER_RATE_HZ,
-                 gravity_m_s2: float = 9.81, initial_integral=None):
+                 gravity_m_s2: float = 9.81, initial_integral=None,
+                 land_detector: LandDetectorParams | None = LandDetectorParams()):
         super().__init__()
+        if land_detector is not None and land_detector.problems():
+            raise ValueError("land_detector." + "; ".join(land_detector.problems()))
+        self._land_detector = land_detector
         self._params = params
         self._gains = gains if gains is not None else FlightControllerGains.for_vehicle(params)
         self._dt = 1.0 / rate_hz
@@ -70,6 +80,7 @@ class FlightController(LeafSystem):
         # Integrated errors: attitude (3, rad s, body axes), vertical velocity (1, m).
         self._integral_index = self.DeclareDiscreteState(BasicVector(
             np.zeros(4) if initial_integral is None else np.asarray(initial_integral, float)))
+        self._land_index = self.DeclareDiscreteState(2)  # [stage, s held]
         self._command_port = self.DeclareStateOutputPort("rotor_thrust_command",
                                                          self._command_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
@@ -110,13 +121,35 @@ class FlightController(LeafSystem):
         max_err = self._gains.max_yaw_error_rad
         # This sample's heading setpoint: the held one, kept within reach of the heading.
         yaw_des = advance_yaw_setpoint(float(yaw_state[0]), yaw, 0.0, 0.0, max_err)
-        integral = discrete_state.get_mutable_value(self._integral_index)
-        thrusts, integral[:] = rotor_thrusts_with_integral(
-            self._params, self._gains, R_WB, x[frames.ANGULAR_VELOCITY], x[frames.VELOCITY],
-            sp[0:3], yaw_des, sp[3],
-            self._g, integral.tolist(), self._dt)
-        discrete_state.get_mutable_value(self._command_index)[:] = thrusts
+        command = discrete_state.get_mutable_value(self._command_index)
+        stage = self._land_stage(discrete_state, sp[2], x[frames.VELOCITY][2], command)
+        if stage == land_detector.MOTORS_OFF:
+            command[:] = 0.0
+        else:
+            integral = discrete_state.get_mutable_value(self._integral_index)
+            command[:], integral[:] = rotor_thrusts_with_integral(
+                self._params, self._gains, R_WB, x[frames.ANGULAR_VELOCITY],
+                x[frames.VELOCITY], sp[0:3], yaw_des, sp[3], self._g, integral.tolist(),
+                self._dt, horizontal=stage == land_detector.FLYING)
         yaw_state[0] = advance_yaw_setpoint(yaw_des, yaw, sp[3], self._dt, max_err)
+
+    def _land_stage(self, discrete_state, vz_setpoint, vz, command) -> int:
+        """The land detector's stage for this sample (FLYING without a detector);
+        command: the rotor thrusts commanded last (N). In flight, with the detector's
+        state at rest, nothing is read beyond the velocities or written."""
+        detector = self._land_detector
+        if detector is None:
+            return land_detector.FLYING
+        land = discrete_state.get_mutable_value(self._land_index)
+        stage, held_s = land.tolist()
+        contact = (land_detector.stopped_descending(detector, vz_setpoint, vz)
+                   and float(command.sum()) < self._params.mass_kg * self._g)
+        if not contact and stage == land_detector.FLYING and held_s == 0.0:
+            return land_detector.FLYING
+        stage, held_s = land_detector.next_stage(detector, int(stage), held_s, contact,
+                                                 self._dt)
+        land[0], land[1] = stage, held_s
+        return stage
 
 
 def AddFlightController(builder, quad: QuadrotorHandles, plant, params: VehicleParams,

@@ -11,7 +11,9 @@ from pydrake.systems.analysis import Simulator
 from aira_drake.scene.loading import load_scene
 from aira_drake.frames import wrap_angle
 from aira_drake.vehicle.airframe import hover_thrust_per_rotor_n, vehicle_params
+from aira_drake.vehicle import land_detector
 from aira_drake.vehicle.control import FlightControllerGains, yaw_of
+from aira_drake.vehicle.land_detector import LandDetectorParams
 from systems.plant.flight_controller import FlightController, MakeFlightDiagram
 from systems.plant.quadrotor import rest_height_m
 
@@ -159,6 +161,73 @@ def test_descent_onto_the_station_pad():
     assert p_W[2] == pytest.approx(scene.station.position[2] + rest_height_m(flight.params),
                                    abs=1e-3)
     assert np.linalg.norm(v) < 1e-3
+
+
+def _land_stage(flight):
+    controller = flight.diagram.GetSubsystemByName("flight_controller")
+    return int(controller.GetMyContextFromRoot(flight.ctx).get_discrete_state(3).GetAtIndex(0))
+
+
+@pytest.mark.parametrize("name", VEHICLES)
+def test_the_land_detector_stops_the_motors_after_touchdown_and_never_in_the_air(name):
+    """A descent commanded from hover at 1 m flies on (the start of a descent is the
+    longest the drone spends with a descent commanded and no vertical speed); on the
+    floor, ground contact holds and the motors stop within the detector's trigger
+    times (PX4's 350 + 250 ms), the drone resting level where it touched."""
+    flight = _Flight(name, p_W=(0, 0, 1.0))
+    flight.setpoint([0, 0, -0.25, 0])
+    stages, speeds = [], []
+    for _ in range(int(2.0 / 0.02)):  # 1 m at 0.25 m/s: still 0.5 m up at 2 s
+        flight.run(0.02, every=0.02)
+        stages.append(_land_stage(flight))
+        speeds.append(flight.state()[3][2])
+    assert max(stages) == land_detector.FLYING
+    assert min(speeds) < -0.2
+    thrusts = flight.diagram.GetOutputPort("rotor_thrust")
+    t_contact = None
+    while flight.ctx.get_time() < 8.0 and _land_stage(flight) != land_detector.MOTORS_OFF:
+        flight.run(0.02, every=0.02)
+        if t_contact is None and flight.state()[1][2] < rest_height_m(flight.params) + 2e-3:
+            t_contact = flight.ctx.get_time()
+    assert _land_stage(flight) == land_detector.MOTORS_OFF
+    params = LandDetectorParams()
+    # the trigger times, and up to 0.5 s of bounce after the first contact (a bounce
+    # restarts the timer)
+    assert flight.ctx.get_time() - t_contact < (params.ground_contact_s
+                                                + params.motors_off_after_s + 0.5)
+    flight.run(0.5)
+    R, p_W, _, v = flight.state()
+    assert np.all(thrusts.Eval(flight.ctx) < 1e-3 * flight.params.mass_kg * G)
+    assert p_W[2] == pytest.approx(rest_height_m(flight.params), abs=1e-3)
+    assert np.linalg.norm(v) < 1e-3 and R[2, 2] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_land_detector_stages():
+    params = LandDetectorParams()
+    weight = 1.0
+    assert land_detector.on_ground(params, -0.25, 0.0, 0.9 * weight, weight)
+    assert not land_detector.on_ground(params, -0.25, -0.2, 0.9 * weight, weight)  # sinking
+    assert not land_detector.on_ground(params, 0.0, 0.0, 0.9 * weight, weight)  # hovering
+    assert not land_detector.on_ground(params, -0.25, 0.0, 1.1 * weight, weight)
+    # a slow glide tracked with a little lag is not a stop
+    assert not land_detector.on_ground(params, -0.12, -0.09, 0.99 * weight, weight)
+    stage, held, dt = land_detector.FLYING, 0.0, 0.02
+    seen = []
+    for contact in [True] * 10 + [False] + [True] * 40:
+        stage, held = land_detector.next_stage(params, stage, held, contact, dt)
+        seen.append(stage)
+    # the break at the 11th sample restarts the timer: contact after 0.35 s more, the
+    # motors off 0.25 s after that, and latched
+    assert seen[:11] == [land_detector.FLYING] * 11
+    assert seen.index(land_detector.GROUND_CONTACT) == 11 + 17
+    assert seen.index(land_detector.MOTORS_OFF) == 11 + 29
+    assert land_detector.next_stage(params, land_detector.MOTORS_OFF, 1.0, False, dt)[0] \
+        == land_detector.MOTORS_OFF
+    assert LandDetectorParams(ground_contact_s=0.0).problems() == [
+        "ground_contact_s: must be > 0, got 0.0"]
+    with pytest.raises(ValueError, match="land_detector.ground_contact_s"):
+        FlightController(vehicle_params("palm"),
+                         land_detector=LandDetectorParams(ground_contact_s=-1.0))
 
 
 @pytest.mark.parametrize("name", VEHICLES)
