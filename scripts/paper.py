@@ -4,7 +4,7 @@
     python scripts/paper.py --full                  # full grid    -> results/paper
     python scripts/paper.py --grid scenes/paper/quick.yaml --out out/p --only los,range
 
-Stages run in order: light, light_field, num_pd, directions, los, range, nlos,
+Stages run in order: light, light_field, num_pd, directions, los, range, nlos, beyond,
 trajectories, figures, report. Each experiment is a sweep appending to a CSV under
 the output directory, so an interrupted run resumes where it stopped.
 """

@@ -46,3 +46,16 @@ nlos:          # figure 8: ten runs per environment (env1 spread over its five s
     - {scene: scenes/nlos_env3.yaml, starts: [north], seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]}
     - {scene: scenes/nlos_env4.yaml, starts: [south], seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]}
     - {scene: scenes/nlos_env5.yaml, starts: [far], seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]}
+beyond:   # issue 15: the DC chain against the lock-in receiver, side by side
+  duration_s: 120.0
+  range_height_m: 1.0
+  range_scenarios: [scenes/scenarios/lockin_hall.yaml, scenes/scenarios/lockin_overcast.yaml,
+                    scenes/scenarios/lockin_sun.yaml]
+  cases:
+    - {name: full sun, scenario: scenes/scenarios/lockin_sun.yaml, starts: [six_m], seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}
+    - {name: overcast, scenario: scenes/scenarios/lockin_overcast.yaml, starts: [six_m], seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}
+    - {name: lamp beside the pad, scenario: scenes/scenarios/lockin_lamp.yaml, starts: [lamp_side], seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}
+    - {name: env3 (lock-in with relays), scenario: scenes/scenarios/nlos_env3_relay.yaml,
+       dc_scenario: scenes/scenarios/nlos_env3_dc.yaml, starts: [north, east, north_west], seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}
+    - {name: two pads (land on pad_a from beside pad_b), scenario: scenes/scenarios/two_pads.yaml,
+       starts: [near_b], seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}

@@ -43,3 +43,9 @@ nlos:
   examples_per_env: 1
   envs:
     - {scene: scenes/nlos_env4.yaml, starts: [front_of_door], seeds: [0]}
+beyond:
+  duration_s: 6.0   # short: the table is drawn, whatever the outcomes
+  range_height_m: 1.0
+  range_scenarios: [scenes/scenarios/lockin_sun.yaml]
+  cases:
+    - {name: full sun, scenario: scenes/scenarios/lockin_sun.yaml, starts: [six_m], seeds: [1]}

@@ -84,6 +84,13 @@ def test_tiny_grid_end_to_end_and_resume(tiny_run):
     assert sorted(r["light_source"] for r in light_field) == ["ir_bulb", "vcsel_lens1"]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["grid_file"] == TINY
+    # Beyond the paper: the full-sun case flown by both receivers, and the ranges.
+    beyond = load_results(experiment_csv(out, "beyond"))
+    assert len(beyond) == 2 and {r["start_name"] for r in beyond} == {"six_m"}
+    assert "## Beyond the paper: modulated beacons and a lock-in receiver" in report
+    assert "| full sun | six_m | 0 / 1 |" in report
+    assert "| `scenes/scenarios/lockin_sun.yaml` | 3.99 | saturated | 16.0 | 1e+05 Ohm |" \
+        in report
     # Resumes: every episode is on disk, so nothing is flown again.
     again = run("scripts/paper.py", "--grid", TINY, "--out", str(out), "--only",
                 "los,range,trajectories,report")

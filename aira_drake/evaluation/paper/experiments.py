@@ -11,17 +11,18 @@ Rigs that aira_drake.guidance.rigs does not know are left out of every experimen
 the report says so (:func:`unavailable_rigs`).
 """
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 
-from aira_drake.evaluation.paper.grids import PaperGrid, repo_path
+from aira_drake.evaluation.paper.grids import BeyondCase, PaperGrid, repo_path
 from aira_drake.evaluation.sweep_spec import EpisodeSpec, SweepSpec, expand
 from aira_drake.guidance import rigs
-from aira_drake.scenario import Scenario
+from aira_drake.scenario import Dc, Scenario, load_scenario
 
-EXPERIMENTS = ("light_field", "num_pd", "directions", "los", "range", "nlos")
+EXPERIMENTS = ("light_field", "num_pd", "directions", "los", "range", "nlos", "beyond")
 GOLDEN_ANGLE_RAD = math.pi * (3.0 - math.sqrt(5.0))  # even bearings without a pattern
 
 
@@ -104,7 +105,44 @@ def experiment_sweeps(grid: PaperGrid, experiment: str) -> list[SweepSpec]:
                                   start_names=env.starts,
                                   reflection_bounces=e.reflection_bounces,
                                   duration_s=e.duration_s)]
+    if experiment == "beyond":
+        return [spec for _, _, spec in _beyond_sweeps(grid)]
     raise ValueError(f"unknown experiment '{experiment}'; known: {EXPERIMENTS}")
+
+
+def beyond_scenarios(case: BeyondCase) -> tuple[Scenario, Scenario]:
+    """(lock-in, DC) scenarios of a BeyondCase."""
+    lockin = load_scenario(repo_path(case.scenario))
+    return lockin, dc_counterpart(lockin, case.dc_scenario)
+
+
+def dc_counterpart(lockin: Scenario, dc_scenario: str = "") -> Scenario:
+    """The DC side of a lock-in scenario: dc_scenario's file, or the same scenario
+    read by the paper's DC chain (no target beacon, no relays)."""
+    if dc_scenario:
+        return load_scenario(repo_path(dc_scenario))
+    return dataclasses.replace(lockin, receiver=Dc(), target_emitter="", relays=[])
+
+
+def _beyond_sweeps(grid: PaperGrid):
+    """(case name, "lockin" | "dc", SweepSpec) for each case of the beyond experiment,
+    the lock-in side first."""
+    e = grid.beyond
+    for case in e.cases:
+        for side, scenario in zip(("lockin", "dc"), beyond_scenarios(case)):
+            yield case.name, side, SweepSpec(
+                scenario=dataclasses.replace(scenario, duration_s=e.duration_s),
+                rigs=[scenario.rig], starts=[], start_names=list(case.starts),
+                episode_seeds=[int(s) for s in case.seeds])
+
+
+def beyond_labels(grid: PaperGrid) -> dict:
+    """episode key -> (case name, "lockin" | "dc") for the beyond experiment."""
+    labels = {}
+    for i, (name, side, spec) in enumerate(_beyond_sweeps(grid)):
+        for episode in expand(spec, source=f"<paper grid {grid.name}: beyond [{i}]>"):
+            labels[episode.key] = (name, side)
+    return labels
 
 
 def experiment_episodes(grid: PaperGrid, experiment: str) -> list[EpisodeSpec]:

@@ -163,6 +163,36 @@ class NlosExperiment:
 
 
 @dataclasses.dataclass
+class BeyondCase:
+    """One row of the DC-against-lock-in table: a lock-in scenario and the DC one it is
+    compared with, from the same named starts and seeds."""
+
+    name: str = ""  # the row's label
+    scenario: str = ""  # the lock-in scenario file, relative to the repository root
+    # The DC side's scenario file; "" = the same scenario with the paper's DC chain
+    # (`receiver: !Dc {}`, no target beacon, no relays).
+    dc_scenario: str = ""
+    starts: list[str] = dataclasses.field(default_factory=list)  # named starts
+    seeds: list[int] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class BeyondExperiment:
+    """Beyond the paper (issue 15): modulated beacons read by a lock-in receiver,
+    side by side with the paper's DC chain, in the scenes where DC light levels break
+    (full sun, a lamp beside the pad, env3, two pads); and the detection range by
+    direct light at range_height_m in the hall, overcast and in full sun
+    (aira_drake.evaluation.paper.beyond)."""
+
+    cases: list[BeyondCase] = dataclasses.field(default_factory=list)
+    duration_s: float = 120.0
+    range_height_m: float = 1.0  # m, the photodiode's height for the detection range
+    # Scenario files of the detection-range rows (lock-in ones; the DC side as in
+    # BeyondCase.dc_scenario = "").
+    range_scenarios: list[str] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class PaperGrid:
     name: str = "full"
     scene: str = "scenes/los_hall.yaml"  # the LOS scene, relative to the repository root
@@ -179,6 +209,7 @@ class PaperGrid:
     los: LosExperiment = dataclasses.field(default_factory=LosExperiment)
     range: RangeExperiment = dataclasses.field(default_factory=RangeExperiment)
     nlos: NlosExperiment = dataclasses.field(default_factory=NlosExperiment)
+    beyond: BeyondExperiment = dataclasses.field(default_factory=BeyondExperiment)
 
 
 def repo_path(relative: str) -> Path:
@@ -223,3 +254,13 @@ def validate_grid(grid: PaperGrid, file="<grid>") -> None:
             raise SceneError(file, f"nlos.envs[{i}]", "needs at least one start and seed")
     if not repo_path(grid.scene).is_file():
         raise SceneError(file, "scene", f"no such file {grid.scene}")
+    for i, case in enumerate(grid.beyond.cases):
+        for key in ("scenario", "dc_scenario"):
+            path = getattr(case, key)
+            if (path or key == "scenario") and not repo_path(path).is_file():
+                raise SceneError(file, f"beyond.cases[{i}].{key}", f"no such file {path!r}")
+        if not case.name or not case.starts or not case.seeds:
+            raise SceneError(file, f"beyond.cases[{i}]", "needs a name, starts and seeds")
+    for i, path in enumerate(grid.beyond.range_scenarios):
+        if not repo_path(path).is_file():
+            raise SceneError(file, f"beyond.range_scenarios[{i}]", f"no such file {path!r}")

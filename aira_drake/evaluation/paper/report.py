@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from aira_drake.evaluation import power
+from aira_drake.evaluation.paper import beyond
 from aira_drake.evaluation.paper import metrics as pm
 from aira_drake.evaluation.paper import sensitivity as sv
 from aira_drake.evaluation.paper.experiments import unavailable_rigs
@@ -428,7 +429,9 @@ def write_report(grid: PaperGrid, out_dir) -> Path:
                 for line in _sensitivity_lines(q, sensitivity_of.get(q.paper.key, []))]
         for q in missing:
             lines += ["", f"{q.paper.quantity}: {q.note}."]
-    lines += _power_section(out, quantities)
+    servo = _servo_fraction(out)
+    lines += _power_section(servo, quantities)
+    lines += beyond.beyond_section(grid, out, servo[0])
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     entries = report_entries(quantities, sensitivity_of)
@@ -436,8 +439,8 @@ def write_report(grid: PaperGrid, out_dir) -> Path:
     return path
 
 
-def _power_section(out, quantities) -> list[str]:
-    fraction, how = _servo_fraction(out)
+def _power_section(servo, quantities) -> list[str]:
+    fraction, how = servo  # _servo_fraction's
     lines = ["", "## Sensing power", "",
              f"Current x supply for each part (servo moving fraction {how}; 'moving' is any "
              "tilt rate above 3 deg/s, charged at the light-load moving current: an upper "
