@@ -24,7 +24,7 @@ def free_space_receivers(geometry: SceneGeometry, count: int, rng, *,
     """(count, 3) m points uniform in the scene's free space at least clearance_m from
     every solid (room slabs, boxes, meshes, the station), with (count, 3) unit normals
     uniform on the sphere."""
-    lo, hi = geometry.mesh.bounds
+    lo, hi = geometry.bounds
     points = []
     probe = fcl.Sphere(_PROBE_RADIUS_M)
     X = np.eye(4)

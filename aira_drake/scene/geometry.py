@@ -4,9 +4,13 @@
 and serves several consumers:
 
 - the optics (``occluded``, ``first_hit``): every opaque optical surface (the room's six
-  inner faces, the boxes, the mesh obstacles) as a single ``trimesh.Trimesh`` with a
-  reflectance and a surface label per triangle, ray-cast with Embree through trimesh's
-  ``trimesh.ray.ray_pyembree.RayMeshIntersector``;
+  inner faces, the boxes, the mesh obstacles) as a single triangle mesh (plain arrays:
+  ``vertices``, ``faces``, ``triangles``, ``face_normals``) with a reflectance and a
+  surface label per triangle, ray-cast with Embree (embreex) in the frame trimesh's
+  ``RayMeshIntersector`` uses (:class:`_EmbreeScene`), so the hits are the ones trimesh
+  would return; ``mesh`` gives the same surfaces as a ``trimesh.Trimesh``, built when
+  first asked for (trimesh, with the scipy it imports, is most of a run's start-up and
+  a run needs none of it);
 - the collision checks (``clearance``, ``in_collision``): the same solids in python-fcl
   plus the station's glass sheet, which is transparent to the optics but solid to the
   drone.
@@ -22,8 +26,8 @@ import math
 
 import fcl
 import numpy as np
-import trimesh
-from trimesh.ray.ray_pyembree import RayMeshIntersector
+from embreex import rtcore_scene
+from embreex.mesh_construction import TriangleMesh
 
 from aira_drake.scene import schema as scene_mod
 from aira_drake.scene.placement import load_mesh_obstacle, rotation_rpy_deg
@@ -44,6 +48,11 @@ _ROOM_TARGET_CELLS = 150
 # the optical surfaces use.
 FLOOR_LABEL = "room.floor"
 STATION_GLASS_LABEL = "station.glass"
+
+# Below this a float is zero to trimesh (trimesh.constants.tol.zero,
+# trimesh.util.TOL_ZERO): the same thresholds keep the normals and the Embree frame
+# bit-identical to trimesh's.
+_TRIMESH_ZERO = float(np.finfo(np.float64).resolution * 100)
 
 # Thickness of the solid slabs that stand for the room's faces in the FCL world, as a
 # fraction of the room size: thick enough that nothing can tunnel through in one step.
@@ -121,9 +130,17 @@ class SceneGeometry:
         station: the scene's station (or None).
     """
 
-    def __init__(self, mesh: trimesh.Trimesh, reflectance, surface_label, surface_names,
-                 station, fcl_entries: list[_FclEntry], boxes=()):
-        self.mesh = mesh
+    def __init__(self, vertices, faces, reflectance, surface_label, surface_names,
+                 station, fcl_entries: list[_FclEntry], boxes=(), *, mesh=None):
+        self.vertices = np.asarray(vertices, float).reshape(-1, 3)
+        self.faces = np.asarray(faces, np.int64).reshape(-1, 3)
+        # (F, 3, 3) m and (F, 3) unit normals (zero for a degenerate face), as trimesh
+        # computes them; a trimesh `mesh` given (optical_geometry_from_mesh) lends its
+        # own normals, which an inverted mesh keeps negated rather than recomputed.
+        self.triangles = self.vertices[self.faces]
+        self.face_normals = (np.asarray(mesh.face_normals, float) if mesh is not None
+                             else _unit_normals(self.triangles))
+        self._mesh = mesh
         # (centre (3,) m, half extents (3,) m, R_WB (3, 3)) of each obstacle box, for the
         # exact inside test (inside_boxes)
         self._boxes = list(boxes)
@@ -133,16 +150,30 @@ class SceneGeometry:
         self.station = station
         self._fcl = fcl_entries
         # float64 copies for the exact ray-plane distance of a hit.
-        self._tri_v0 = np.asarray(mesh.triangles[:, 0, :], float)
-        self._tri_n = np.asarray(mesh.face_normals, float)
-        self.intersector = RayMeshIntersector(mesh)
-        self._empty = len(mesh.faces) == 0
+        self._tri_v0 = np.asarray(self.triangles[:, 0, :], float)
+        self._tri_n = self.face_normals
+        self._empty = len(self.faces) == 0
         if not self._empty:
-            # Build the Embree scene now, not in the first timed query, and keep trimesh's
-            # scaled Embree wrapper: going through RayMeshIntersector re-hashes the mesh on
-            # every call, which costs more than the query itself for a handful of rays.
-            self.intersector.intersects_first(np.zeros((1, 3)), np.array([[0.0, 0, 1]]))
-            self._embree = self.intersector._scene
+            self._embree = _EmbreeScene(self.vertices, self.faces)
+
+    @property
+    def bounds(self) -> np.ndarray | None:
+        """(2, 3) m, [min, max] corner of the faces' vertices (None without faces)."""
+        if self._empty:
+            return None
+        used = self.vertices[np.unique(self.faces)]
+        return np.array([used.min(axis=0), used.max(axis=0)])
+
+    @property
+    def mesh(self):
+        """The optical surfaces as a ``trimesh.Trimesh`` (for its mesh tools: areas,
+        centres, export), built on first use; the ray queries do not use it."""
+        if self._mesh is None:
+            import trimesh
+
+            self._mesh = trimesh.Trimesh(self.vertices, self.faces, process=False,
+                                         validate=False)
+        return self._mesh
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -227,14 +258,12 @@ class SceneGeometry:
                 fcl.Box(*size), _rotation_z_deg(pad.yaw_deg), center), False))
 
         if verts:
-            mesh = trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces),
-                                   process=False, validate=False)
+            v_a, f_a = np.concatenate(verts), np.concatenate(faces)
             refl_a, label_a = np.concatenate(refl), np.concatenate(labels)
         else:
-            mesh = trimesh.Trimesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64),
-                                   process=False)
+            v_a, f_a = np.zeros((0, 3)), np.zeros((0, 3), np.int64)
             refl_a, label_a = np.zeros(0), np.zeros(0, np.int64)
-        return cls(mesh, refl_a, label_a, names, st, entries, boxes)
+        return cls(v_a, f_a, refl_a, label_a, names, st, entries, boxes)
 
     def inside_boxes(self, points_W) -> np.ndarray:
         """(N,) bool: the point lies strictly inside an obstacle box (exact, where a ray
@@ -389,6 +418,46 @@ class SceneGeometry:
             if fcl.collide(entry.obj, obj, request, fcl.CollisionResult()) > 0:
                 return True
         return False
+
+
+def _unit_normals(triangles: np.ndarray) -> np.ndarray:
+    """(F, 3) unit normals of triangles (F, 3, 3), zero where degenerate: trimesh's
+    face_normals, operation for operation (triangles.cross, util.unitize), so that
+    every ray query and cache key stays what it was when trimesh computed them."""
+    if not len(triangles):
+        return np.zeros((0, 3))
+    edges = triangles[:, 1:, :] - triangles[:, :2, :]
+    cross = np.cross(edges[:, 0], edges[:, 1])
+    norm = np.sqrt(np.dot(cross * cross, [1.0, 1.0, 1.0]))
+    valid = norm > _TRIMESH_ZERO
+    norm[valid] **= -1
+    unit = np.zeros((len(triangles), 3))
+    unit[valid] = (cross * norm.reshape((-1, 1)))[valid]
+    return unit
+
+
+class _EmbreeScene:
+    """An Embree scene of the mesh in trimesh's scaled frame (its RayMeshIntersector
+    with scale_to_box: vertices less their minimum, times 100 / the bounding box's
+    diagonal, in float32): run(origins_W, directions) answers in that frame."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        used = vertices[np.unique(faces)]
+        diagonal = float((np.ptp(np.array([used.min(axis=0), used.max(axis=0)]), axis=0)
+                          ** 2).sum() ** 0.5)
+        self.scale = 100.0 / (diagonal if diagonal >= _TRIMESH_ZERO else 1.0)
+        self.origin = vertices.min(axis=0)
+        self.scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(scene=self.scene,
+                     vertices=((vertices - self.origin) * self.scale).astype(np.float32),
+                     indices=faces.astype(np.int32))
+        # Embree builds its hierarchy on the first query: do it now, not in a timed one.
+        self.run(vertices[:1], np.array([[0.0, 0.0, 1.0]]))
+
+    def run(self, origins_W, directions, **kwargs):
+        scaled = (np.array(origins_W, dtype=np.float64) - self.origin) * self.scale
+        return self.scene.run(scaled.astype(np.float32),
+                              np.asarray(directions).astype(np.float32), **kwargs)
 
 
 def glass_transmission(station, p_source_W, p_to_W) -> np.ndarray:

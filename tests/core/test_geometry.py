@@ -35,9 +35,53 @@ def faces_of(g: SceneGeometry, name: str) -> np.ndarray:
     return np.flatnonzero(g.surface_label == g.surface_names.index(name))
 
 
-def test_embree_intersector_in_use(geom):
-    assert type(geom.intersector) is RayMeshIntersector
-    assert geom.intersector.mesh is geom.mesh
+SHIPPED_SCENES = sorted((REPO / "scenes").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("scene_file", SHIPPED_SCENES, ids=lambda p: p.stem)
+def test_the_ray_queries_are_trimesh_s_to_the_bit(scene_file):
+    """The geometry casts rays through embreex itself, so that a run need not import
+    trimesh (and scipy): its normals, its Embree frame and its hits must be exactly
+    those of trimesh's RayMeshIntersector on the same mesh, or every cache key and
+    episode would change."""
+    g = SceneGeometry.from_scene(load_scene(scene_file))
+    mesh = trimesh.Trimesh(g.vertices, g.faces, process=False, validate=False)
+    assert np.array_equal(g.face_normals, mesh.face_normals)
+    assert np.array_equal(g.triangles, mesh.triangles)
+    if not len(g.faces):  # outdoors: nothing to cast rays at
+        assert g.bounds is None and mesh.bounds is None
+        return
+    assert np.array_equal(g.bounds, mesh.bounds)
+    theirs = RayMeshIntersector(mesh)
+    theirs.intersects_first(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
+    assert g._embree.scale == theirs._scene.scale
+    assert np.array_equal(g._embree.origin, theirs._scene.origin)
+    rng = np.random.default_rng(7)
+    lo, hi = g.bounds
+    origins = rng.uniform(lo, hi, size=(2000, 3))
+    directions = rng.normal(size=(2000, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    ours = g._embree.run(origins, directions, output=1)
+    ref = theirs._scene.run(origins, directions, output=1)
+    for key in ("primID", "tfar", "u", "v"):
+        assert np.array_equal(ours[key], ref[key]), key
+    assert (ours["primID"] >= 0).mean() > 0.5  # inside the room most rays hit
+
+
+def test_a_run_imports_neither_trimesh_nor_scipy():
+    """Start-up (issue 14): importing the episode runner and building a scene's
+    geometry leave trimesh and scipy unimported (1.4-2 s of a run's start)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from systems.run.episode_runner import simulate_episode; "
+            "from aira_drake.scene.geometry import SceneGeometry; "
+            "from aira_drake.scene.loading import load_scene; "
+            f"SceneGeometry.from_scene(load_scene({str(REPO / 'scenes/nlos_env4.yaml')!r})); "
+            "print(sorted(m for m in ('trimesh', 'scipy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == "[]"
 
 
 def test_room_normals_point_into_the_room(geom):

@@ -94,7 +94,7 @@ class SurfaceLight:
         self.patches = patches
         self.incident_w_m2 = np.asarray(incident_w_m2, float)
         self.bounces = self.incident_w_m2.shape[1]
-        self._face_normal = np.asarray(geometry.mesh.face_normals, float).reshape(-1, 3)
+        self._face_normal = np.asarray(geometry.face_normals, float).reshape(-1, 3)
 
     def radiance(self, origins_W, directions_W, explicit=None) -> np.ndarray:
         """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray (unit

@@ -110,8 +110,8 @@ def _hash_inputs(geometry: SceneGeometry, emitters, settings: ReflectionSettings
     # so that caches written then are still found (their contents did not change).
     h.update(f"aira_drake.reflections v{CACHE_FORMAT_VERSION}".encode())
     h.update(json.dumps(dataclasses.asdict(settings), sort_keys=True).encode())
-    h.update(np.ascontiguousarray(geometry.mesh.vertices, np.float64).tobytes())
-    h.update(np.ascontiguousarray(geometry.mesh.faces, np.int64).tobytes())
+    h.update(np.ascontiguousarray(geometry.vertices, np.float64).tobytes())
+    h.update(np.ascontiguousarray(geometry.faces, np.int64).tobytes())
     h.update(np.ascontiguousarray(geometry.reflectance, np.float64).tobytes())
     st = geometry.station
     if st is not None:

@@ -15,11 +15,15 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import trimesh
 
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scene.geometry import SURFACE_EPSILON_M, SceneGeometry
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclasses.dataclass
@@ -177,7 +181,7 @@ def make_patches(geometry: SceneGeometry, emitters: Sequence,
                  settings: ReflectionSettings) -> Patches:
     """The geometry's triangles split to base_patch_size_m, refined near the emitters
     and across the emitters' shadow edges (step 1 of the method, model.py)."""
-    tri = np.asarray(geometry.mesh.triangles, float).reshape(-1, 3, 3)
+    tri = np.asarray(geometry.triangles, float).reshape(-1, 3, 3)
     size = base_patch_size_m(tri, settings)
     edges = tri[:, [1, 2, 0]] - tri
     longest = np.sqrt((edges**2).sum(-1)).max(axis=1) if len(tri) else np.zeros(0)
@@ -245,7 +249,7 @@ def _across_shadow_edge(geometry, emitters, v: np.ndarray, settings) -> np.ndarr
     big = np.sqrt((e**2).sum(-1)).max(axis=1) > settings.shadow_patch_m
     out = np.zeros(len(v), bool)
     idx = np.flatnonzero(big)
-    if not len(idx) or len(geometry.mesh.faces) == 0:
+    if not len(idx) or len(geometry.faces) == 0:
         return out
     cross = np.cross(v[idx, 1] - v[idx, 0], v[idx, 2] - v[idx, 0])
     normal = cross / np.maximum(np.sqrt((cross**2).sum(-1)), 1e-300)[:, None]
@@ -277,5 +281,5 @@ def optical_geometry_from_mesh(mesh: trimesh.Trimesh, reflectance) -> SceneGeome
     ``reflectance`` is a scalar or (F,) per face. No station, no collision objects.
     """
     rho = np.broadcast_to(np.asarray(reflectance, float), (len(mesh.faces),)).copy()
-    return SceneGeometry(mesh, rho, np.zeros(len(mesh.faces), np.int64), ["mesh"], None,
-                         [])
+    return SceneGeometry(mesh.vertices, mesh.faces, rho, np.zeros(len(mesh.faces), np.int64),
+                         ["mesh"], None, [], mesh=mesh)

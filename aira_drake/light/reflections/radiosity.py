@@ -85,7 +85,7 @@ def transfer_matrix(geometry: SceneGeometry, patches: Patches,
 def _apply_pair_visibility(geometry: SceneGeometry, patches: Patches, S: np.ndarray,
                            chunk: int = 2_000_000) -> None:
     """Zero S[j, i] and S[i, j] where the centroid-to-centroid segment is blocked."""
-    if len(geometry.mesh.faces) == 0:
+    if len(geometry.faces) == 0:
         return
     C = patches.centroid
     jj, ii = np.nonzero(np.triu(S > 0.0, k=1))

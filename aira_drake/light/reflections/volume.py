@@ -468,10 +468,10 @@ def _direction_bins(settings) -> np.ndarray:
 def _inside_solid(geometry, points: np.ndarray) -> np.ndarray:
     """(M,) bool: inside an obstacle box (exact), or two of three rays first hit the
     back of a face (mesh obstacles)."""
-    if len(geometry.mesh.faces) == 0 or len(points) == 0:
+    if len(geometry.faces) == 0 or len(points) == 0:
         return np.zeros(len(points), bool)
     votes = np.zeros(len(points), np.int64)
-    normals = np.asarray(geometry.mesh.face_normals, float)
+    normals = np.asarray(geometry.face_normals, float)
     for d in _INSIDE_TEST_DIRS:
         d = d / np.linalg.norm(d)
         tri, _ = geometry.first_hit(points, np.tile(d, (len(points), 1)))
@@ -486,7 +486,7 @@ def _clear_cells(geometry, vol: IrradianceVolume) -> np.ndarray:
     step = vol.step
     ncell = np.maximum(vol.dims - 1, 1)
     clear = np.ones(tuple(ncell), bool)
-    tri = np.asarray(geometry.mesh.triangles, float).reshape(-1, 3, 3)
+    tri = np.asarray(geometry.triangles, float).reshape(-1, 3, 3)
     if len(tri) == 0:
         return clear.ravel()
     x0 = vol.origin  # first node
