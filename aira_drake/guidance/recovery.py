@@ -15,7 +15,7 @@ import numpy as np
 
 from aira_drake.guidance import fault_detection
 from aira_drake.guidance.commands import command
-from aira_drake.guidance.roles import array_ready
+from aira_drake.guidance.roles import array_ready, backgrounds_v
 from aira_drake.guidance.state import condition_start_s, entered, held_for, replaced
 
 
@@ -54,7 +54,10 @@ def sensor_fault(params, roles, reading, s, obs):
     if stuck.any():
         return s, f"stuck reading on photodiode {int(np.flatnonzero(stuck)[0])}"
     if roles.array and array_ready(roles, obs.tilt, params.hold.tilt_tolerance_rad):
-        levels = s.filtered_v[list(roles.array)] - s.background_v
+        # Each PD's own zero: in daylight the motorized PD aimed down reads the ground,
+        # not the sky-and-ground its horizontal sweep's background_v was (2.0 V against
+        # 0.68 V outdoors), and would look dark beside the downward PDs.
+        levels = (s.filtered_v - backgrounds_v(roles, s, obs))[list(roles.array)]
         if fault_detection.inconsistent_array(levels, params.noise_floor_v(reading),
                                               params.recovery.inconsistency_ratio):
             dark = roles.array[int(np.argmin(levels))]

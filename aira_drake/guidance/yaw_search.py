@@ -33,13 +33,18 @@ def step_yaw_sweep(params, roles, reading, s, obs):
             return s, command(params, s, obs, yaw_rate=0.0, tilt=search.sweep_tilt_rad)
         s = replaced(s, substage=1, sweep_start_rad=s.yaw_unwrapped_rad)
     yaw = at_light_time(s.yaw_unwrapped_rad, s.yaw_step_rad, obs, reading.latency_s)
+    up = float(roles.frames.normals_B(obs.tilt)[roles.single] @ obs.est.up_B)
     s = replaced(
         s, sweep_x_rad=np.append(s.sweep_x_rad, yaw + roles.single_az_rad),
-        sweep_v=np.append(s.sweep_v, obs.v[roles.single]))
+        sweep_v=np.append(s.sweep_v, obs.v[roles.single]),
+        sweep_up=np.append(s.sweep_up, up),
+        sweep_down_v=np.append(s.sweep_down_v, float(np.mean(obs.v[list(roles.down)]))
+                               if roles.down else math.nan))
     turns = int(abs(s.yaw_unwrapped_rad - s.sweep_start_rad) // (2.0 * math.pi))
     if turns > s.sweep_turns:
         s = replaced(s, sweep_turns=turns)
-        if turns >= search.max_turns or _sweep_direction_error_rad(params, reading, s) \
+        if turns >= search.max_turns or _sweep_direction_error_rad(
+                params, reading, _daylight_corrected(params, roles, reading, s)) \
                 <= search.direction_tolerance_rad:
             s = _after_yaw_sweep(params, roles, reading, s, obs)
             return s, command(params, s, obs, yaw_rate=0.0)
@@ -56,6 +61,49 @@ def _sweep_direction_error_rad(params, reading, s) -> float:
     2.2 deg."""
     fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, params.yaw_search.sweep_bins)
     return sweep_direction_error_rad(fit, s.sweep_v.size, reading.reading_noise_v)
+
+
+def _daylit(params, roles, reading, s, fit) -> bool:
+    """A side-facing sweep whose level away from the light stands
+    ambient_contrast_ratio times its contrast above dark: daylight dominates."""
+    search = params.yaw_search
+    if not (roles.motorized and search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad):
+        return False
+    background = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
+    return background - reading.dark_v > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v
+
+
+def _daylight_corrected(params, roles, reading, s):
+    """s with the yaw sweep's readings corrected for the drone's own attitude in
+    daylight (attitude_corrected_v); s itself indoors, where the sweep reads the
+    light as it is, and on a rig without downward PDs to measure the ground by."""
+    if not roles.down or not s.sweep_v.size:
+        return s
+    search = params.yaw_search
+    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
+    if not _daylit(params, roles, reading, s, fit):
+        return s
+    side_v = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
+    b = side_v - float(np.median(s.sweep_down_v))
+    return replaced(s, sweep_v=attitude_corrected_v(s.sweep_v, s.sweep_up, b))
+
+
+def attitude_corrected_v(readings_v, up, daylight_slope_v) -> np.ndarray:
+    """(M,) V, a yaw sweep's readings as if the PD had stayed horizontal (n . up = 0).
+
+    In daylight a PD with normal n reads a + b (n . up) (roles.backgrounds_v): the
+    isotropic sky above and the Lambertian ground below, (E_sky (1 + n . up) + E_ground
+    (1 - n . up)) / 2, b of order volts against the bulb's tens of mV. The drone's
+    attitude moves n . up while it turns: a yaw rate started or stopped on mismatched
+    motors pitches a palm drone by 3-6 deg (n . up up to 0.1), which read 80 mV, four
+    times the bulb's lobe 3 m away, and made a false lobe that the heading followed
+    110 deg off the bulb (scenes/outdoor.yaml, seed 1). The slope b is what the
+    drone's own PDs read: the side PD level, a, less the downward PDs (n . up = -1,
+    the ground: a - b); the attitude is the estimate's (an IMU's roll and pitch). A
+    least-squares fit of b beside the lobe's harmonics was tried and is
+    ill-conditioned over one turn (b from -5 to 1.8 V/unit against the 1.3 of the
+    sensors)."""
+    return np.asarray(readings_v, float) - daylight_slope_v * np.asarray(up, float)
 
 
 def _sweep_heading(params, reading, s, fit) -> tuple[float, float]:
@@ -93,6 +141,7 @@ def _after_yaw_sweep(params, roles, reading, s, obs):
     which ends in lost if that shows nothing either; the 45 deg SPD descends if it
     reads light, else lost."""
     search = params.yaw_search
+    s = _daylight_corrected(params, roles, reading, s)
     fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
     floor = params.noise_floor_v(reading)
     side_facing = roles.motorized and search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad

@@ -186,3 +186,32 @@ def test_fit_yaw_lobe_reports_no_fit_without_a_peak():
     az = np.linspace(0.0, 2 * math.pi, 100, endpoint=False)
     assert fit_yaw_lobe(az, np.full(100, DARK_V), NOISE_V).error_rad == pytest.approx(math.pi)
     assert fit_yaw_lobe(az[:2], np.full(2, DARK_V), NOISE_V).error_rad == pytest.approx(math.pi)
+
+
+def test_a_daylight_sweep_is_corrected_for_the_drones_own_attitude():
+    """Outdoors a side-facing PD reads a + b (n . up), b of volts: an attitude transient
+    at the start of the turn (3.5 deg, as mismatched motors give when the yaw rate
+    starts) outweighs the bulb's lobe and turns the fitted heading. The slope b is the
+    side PD's level less the downward PDs' (the ground, n . up = -1); taking b (n . up)
+    out gives the heading back."""
+    from aira_drake.guidance.yaw_search import attitude_corrected_v
+
+    rng = np.random.default_rng(3)
+    az = np.linspace(0.0, 2.0 * math.pi, 200, endpoint=False)
+    direct = 2.6  # rad, the bulb's azimuth
+    lobe = 0.022 * np.maximum(np.cos(az - direct), 0.0)  # V, 22 mV peak (3 m outdoors)
+    t = az / (0.5 * math.pi)  # s at 90 deg/s
+    up = 0.06 * np.exp(-((t - 0.6) / 0.25) ** 2) - 0.01 * np.exp(-((t - 1.0) / 0.3) ** 2)
+    sky_and_ground_v, ground_v = 1.99, 0.68  # V, as in scenes/outdoor.yaml at 1.1 m
+    b = sky_and_ground_v - ground_v
+    v = sky_and_ground_v + lobe + b * up + rng.normal(0.0, 2e-4, az.size)
+    raw = wrap_angle(fit_yaw_sweep(az, v, 36).angle_rad - direct)
+    measured_b = sweep_background_v(az, v, 36) - ground_v
+    assert measured_b == pytest.approx(b, abs=0.01)
+    corrected = wrap_angle(fit_yaw_sweep(
+        az, attitude_corrected_v(v, up, measured_b), 36).angle_rad - direct)
+    assert abs(raw) > math.radians(20.0)  # the transient alone turns the heading
+    assert abs(corrected) < math.radians(1.0)
+    # A level drone: nothing to take out.
+    flat = sky_and_ground_v + lobe
+    assert np.array_equal(attitude_corrected_v(flat, np.zeros(az.size), b), flat)

@@ -116,10 +116,11 @@ def test_downward_array_lands_outdoors_with_filters_and_misses_without():
     assert bare.landing_error_m is None or bare.landing_error_m > 0.3, bare.summary_line()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 13: on the realistic defaults AIRA times out outdoors (40 s); not "
-    "investigated (the ArPD-3 case above lands since session 12's centring changes)"))
 def test_aira_lands_outdoors_with_filters():
+    # An xfail on the realistic defaults until session 13 (timed out over 40 s): the
+    # yaw sweep followed a false lobe that the drone's own attitude made in daylight
+    # (yaw_search.attitude_corrected_v), and over the pad the array's consistency check
+    # took the motorized PD, aimed at the ground, for dark (recovery.sensor_fault).
     # Daylight's tilt dependence (a side-facing PD sees half sky, a downward one the
     # darker ground: 1.4 V against the bulb's ~25 mV at 3 m) makes guidance sweep the
     # tilt facing away from the light too and take every level above the fitted
