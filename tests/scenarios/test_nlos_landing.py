@@ -86,8 +86,10 @@ def test_env1_near_starts_succeed():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 13: on the realistic defaults the south start crashes into the room's south "
-    "wall (7.64, 0.0) after three searches; not investigated"))
+    "issue 13: on the realistic defaults the east start (1 m from the south wall) "
+    "crashes into that wall at (7.64, 0.0), 45.8 s in, during its fourth search: four "
+    "searches that find no light (12 s of yaw sweep and 2 s of tilt sweep each) are "
+    "flown on the drifting velocity estimate alone (session 13)"))
 def test_env3_complete_nlos_ends_lost_or_timeout_without_a_crash():
     for start in ("north", "east"):
         result = run_episode(scenario(3, start, seed=1))
