@@ -18,7 +18,10 @@
    the reference ray gather per receiver, and the fast path's error against it at
    random free-space receivers >= 0.1 m from any surface (issue 11's targets: 30 s /
    60 s, 50 us, 3 % rms and 8 % max).
-5. Batch throughput (systems.run.batch): episodes per minute of a fixed 18-episode LOS
+5. Start-up: seconds from launching `python scripts/land.py` (the default landing, a
+   0.05 s episode) to its first simulation step, warm cache (issue 14's target 1.5 s):
+   median over the repeats, after one untimed run that fills the caches.
+6. Batch throughput (systems.run.batch): episodes per minute of a fixed 18-episode LOS
    sweep on 1 and on 2 worker processes, on all the cores the process may use,
    worker start-up included.
 """
@@ -27,6 +30,8 @@ import dataclasses
 import json
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -192,6 +197,44 @@ def bench_sweep(workers_list=(1, 2)) -> dict:
     return result
 
 
+# Run in a child: land.py with the Simulator's AdvanceTo wrapped to print the wall-clock
+# time of its first call (the episode's first step).
+_FIRST_STEP_PROBE = """
+import runpy, sys, time
+import pydrake.systems.analysis as analysis
+advance = analysis.Simulator.AdvanceTo
+def first_step(self, t):
+    print(f"FIRST_STEP {time.time():.6f}", flush=True)
+    analysis.Simulator.AdvanceTo = advance
+    return advance(self, t)
+analysis.Simulator.AdvanceTo = first_step
+sys.argv = ["land.py", "--duration", "0.05"]
+runpy.run_path("scripts/land.py", run_name="__main__")
+"""
+
+
+def bench_startup(repeats: int) -> dict:
+    """Seconds from launching land.py to its first simulation step (module docstring,
+    5); the interpreter's own start included."""
+    def once() -> float:
+        launched = time.time()
+        out = subprocess.run([sys.executable, "-c", _FIRST_STEP_PROBE], cwd=REPO_ROOT,
+                             capture_output=True, text=True, check=True).stdout
+        stamp = next(line for line in out.splitlines() if line.startswith("FIRST_STEP"))
+        return float(stamp.split()[1]) - launched
+
+    once()  # fills the reflections cache and the OS's file cache
+    times = [once() for _ in range(repeats)]
+    return {"name": "start-up of land.py to its first step", "repeats": repeats,
+            "times_s": [round(t, 3) for t in times],
+            "median_s": round(statistics.median(times), 3)}
+
+
+def startup_line(r: dict) -> str:
+    return (f"{r['name']}: {r['median_s']} s (median of {r['repeats']}: "
+            f"{', '.join(f'{t:.2f}' for t in r['times_s'])}; target 1.5 s)")
+
+
 def _children_cpu_s() -> float:
     import resource
 
@@ -266,6 +309,8 @@ def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False, one_core: bool
         for bench in (bench_default_landing, bench_nlos_episode, bench_apriltag_landing):
             results.append(bench(repeats))
             log(episode_line(results[-1]))
+        results.append(bench_startup(max(repeats, 5)))
+        log(startup_line(results[-1]))
         for scene in (DOOR_SCENE, HALL_SCENE):
             results.append(bench_reflections(scene))
             log(reflections_line(results[-1]))
