@@ -7,7 +7,7 @@ and serves several consumers:
   inner faces, the boxes, the mesh obstacles) as a single triangle mesh (plain arrays:
   ``vertices``, ``faces``, ``triangles``, ``face_normals``) with a reflectance and a
   surface label per triangle, ray-cast with Embree (embreex) in the frame trimesh's
-  ``RayMeshIntersector`` uses (:class:`_EmbreeScene`), so the hits are the ones trimesh
+  ``RayMeshIntersector`` uses (:mod:`.embree_scene`), so the hits are the ones trimesh
   would return; ``mesh`` gives the same surfaces as a ``trimesh.Trimesh``, built when
   first asked for (trimesh, with the scipy it imports, is most of a run's start-up and
   a run needs none of it);
@@ -26,10 +26,9 @@ import math
 
 import fcl
 import numpy as np
-from embreex import rtcore_scene
-from embreex.mesh_construction import TriangleMesh
 
 from aira_drake.scene import schema as scene_mod
+from aira_drake.scene.embree_scene import EmbreeScene, trimesh_unit_normals
 from aira_drake.scene.placement import load_mesh_obstacle, rotation_rpy_deg
 
 # m. Hits closer than this to either end of a segment do not count as occlusion, and a
@@ -48,11 +47,6 @@ _ROOM_TARGET_CELLS = 150
 # the optical surfaces use.
 FLOOR_LABEL = "room.floor"
 STATION_GLASS_LABEL = "station.glass"
-
-# Below this a float is zero to trimesh (trimesh.constants.tol.zero,
-# trimesh.util.TOL_ZERO): the same thresholds keep the normals and the Embree frame
-# bit-identical to trimesh's.
-_TRIMESH_ZERO = float(np.finfo(np.float64).resolution * 100)
 
 # Thickness of the solid slabs that stand for the room's faces in the FCL world, as a
 # fraction of the room size: thick enough that nothing can tunnel through in one step.
@@ -139,7 +133,7 @@ class SceneGeometry:
         # own normals, which an inverted mesh keeps negated rather than recomputed.
         self.triangles = self.vertices[self.faces]
         self.face_normals = (np.asarray(mesh.face_normals, float) if mesh is not None
-                             else _unit_normals(self.triangles))
+                             else trimesh_unit_normals(self.triangles))
         self._mesh = mesh
         # (centre (3,) m, half extents (3,) m, R_WB (3, 3)) of each obstacle box, for the
         # exact inside test (inside_boxes)
@@ -154,7 +148,7 @@ class SceneGeometry:
         self._tri_n = self.face_normals
         self._empty = len(self.faces) == 0
         if not self._empty:
-            self._embree = _EmbreeScene(self.vertices, self.faces)
+            self._embree = EmbreeScene(self.vertices, self.faces)
 
     @property
     def bounds(self) -> np.ndarray | None:
@@ -418,46 +412,6 @@ class SceneGeometry:
             if fcl.collide(entry.obj, obj, request, fcl.CollisionResult()) > 0:
                 return True
         return False
-
-
-def _unit_normals(triangles: np.ndarray) -> np.ndarray:
-    """(F, 3) unit normals of triangles (F, 3, 3), zero where degenerate: trimesh's
-    face_normals, operation for operation (triangles.cross, util.unitize), so that
-    every ray query and cache key stays what it was when trimesh computed them."""
-    if not len(triangles):
-        return np.zeros((0, 3))
-    edges = triangles[:, 1:, :] - triangles[:, :2, :]
-    cross = np.cross(edges[:, 0], edges[:, 1])
-    norm = np.sqrt(np.dot(cross * cross, [1.0, 1.0, 1.0]))
-    valid = norm > _TRIMESH_ZERO
-    norm[valid] **= -1
-    unit = np.zeros((len(triangles), 3))
-    unit[valid] = (cross * norm.reshape((-1, 1)))[valid]
-    return unit
-
-
-class _EmbreeScene:
-    """An Embree scene of the mesh in trimesh's scaled frame (its RayMeshIntersector
-    with scale_to_box: vertices less their minimum, times 100 / the bounding box's
-    diagonal, in float32): run(origins_W, directions) answers in that frame."""
-
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
-        used = vertices[np.unique(faces)]
-        diagonal = float((np.ptp(np.array([used.min(axis=0), used.max(axis=0)]), axis=0)
-                          ** 2).sum() ** 0.5)
-        self.scale = 100.0 / (diagonal if diagonal >= _TRIMESH_ZERO else 1.0)
-        self.origin = vertices.min(axis=0)
-        self.scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(scene=self.scene,
-                     vertices=((vertices - self.origin) * self.scale).astype(np.float32),
-                     indices=faces.astype(np.int32))
-        # Embree builds its hierarchy on the first query: do it now, not in a timed one.
-        self.run(vertices[:1], np.array([[0.0, 0.0, 1.0]]))
-
-    def run(self, origins_W, directions, **kwargs):
-        scaled = (np.array(origins_W, dtype=np.float64) - self.origin) * self.scale
-        return self.scene.run(scaled.astype(np.float32),
-                              np.asarray(directions).astype(np.float32), **kwargs)
 
 
 def glass_transmission(station, p_source_W, p_to_W) -> np.ndarray:
