@@ -69,15 +69,15 @@ def test_the_ray_queries_are_trimesh_s_to_the_bit(scene_file):
 
 
 def test_a_run_imports_neither_trimesh_nor_scipy():
-    """Start-up (issue 14): importing the episode runner and building a scene's
-    geometry leave trimesh and scipy unimported (1.4-2 s of a run's start)."""
+    """Start-up (issue 14): a landing episode, the Diagram and the reflections
+    included, leaves trimesh and scipy unimported (1.4-2 s of a run's start)."""
     import subprocess
     import sys
 
-    code = ("import sys; from systems.run.episode_runner import simulate_episode; "
-            "from aira_drake.scene.geometry import SceneGeometry; "
-            "from aira_drake.scene.loading import load_scene; "
-            f"SceneGeometry.from_scene(load_scene({str(REPO / 'scenes/nlos_env4.yaml')!r})); "
+    code = ("import sys; from aira_drake.scenario import Scenario; "
+            "from systems.run.episode_runner import run_episode; "
+            f"run_episode(Scenario(scene_file={str(REPO / 'scenes/nlos_env4.yaml')!r}, "
+            "start_name='south', duration_s=0.2)); "
             "print(sorted(m for m in ('trimesh', 'scipy') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
                          text=True, check=True).stdout.strip()
