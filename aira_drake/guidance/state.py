@@ -82,9 +82,8 @@ class GuidanceState:
     sweep_x_rad: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # az / tilt
     sweep_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # V, readings
     # the yaw sweep's single PD normal . up at each reading (its elevation, which
-    # daylight reads) and the downward PDs' mean reading (yaw_search.attitude_corrected_v)
+    # daylight reads: yaw_search.attitude_corrected_v)
     sweep_up: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-    sweep_down_v: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     sweep_turns: int = 0  # full turns in this yaw sweep so far
     # m, longest advance the last yaw sweep's heading error allows (see
     # YawSearchParams.assumed_side_clearance_m); kept across face_max and tilt_sweep.
@@ -167,7 +166,7 @@ def entered(state: GuidanceState, phase: str, t: float, **changes) -> GuidanceSt
     assert phase in PHASES, phase
     cleared = dict(
         substage=0, sweep_x_rad=np.zeros(0), sweep_v=np.zeros(0), sweep_up=np.zeros(0),
-        sweep_down_v=np.zeros(0), sweep_start_rad=math.nan,
+        sweep_start_rad=math.nan,
         sweep_turns=0,
         leg_goal_m=math.inf, leg_travel_m=0.0, window_t=np.zeros(0), window_v=np.zeros(0),
         peak_level_v=0.0,

@@ -37,9 +37,7 @@ def step_yaw_sweep(params, roles, reading, s, obs):
     s = replaced(
         s, sweep_x_rad=np.append(s.sweep_x_rad, yaw + roles.single_az_rad),
         sweep_v=np.append(s.sweep_v, obs.v[roles.single]),
-        sweep_up=np.append(s.sweep_up, up),
-        sweep_down_v=np.append(s.sweep_down_v, float(np.mean(obs.v[list(roles.down)]))
-                               if roles.down else math.nan))
+        sweep_up=np.append(s.sweep_up, up))
     turns = int(abs(s.yaw_unwrapped_rad - s.sweep_start_rad) // (2.0 * math.pi))
     if turns > s.sweep_turns:
         s = replaced(s, sweep_turns=turns)
@@ -63,28 +61,31 @@ def _sweep_direction_error_rad(params, reading, s) -> float:
     return sweep_direction_error_rad(fit, s.sweep_v.size, reading.reading_noise_v)
 
 
-def _daylit(params, roles, reading, s, fit) -> bool:
-    """A side-facing sweep whose level away from the light stands
-    ambient_contrast_ratio times its contrast above dark: daylight dominates."""
-    search = params.yaw_search
-    if not (roles.motorized and search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad):
-        return False
-    background = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
-    return background - reading.dark_v > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v
+def _side_facing(params, roles) -> bool:
+    """The yaw sweep turns a motorized PD held horizontal."""
+    return roles.motorized and params.yaw_search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad
+
+
+def _ambient_dominated(search, reading, background_v: float, fit) -> bool:
+    """Daylight dominates: the sweep's level away from the light stands
+    ambient_contrast_ratio times its contrast above dark."""
+    return (background_v - reading.dark_v
+            > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v)
 
 
 def _daylight_corrected(params, roles, reading, s):
     """s with the yaw sweep's readings corrected for the drone's own attitude in
     daylight (attitude_corrected_v); s itself indoors, where the sweep reads the
     light as it is, and on a rig without downward PDs to measure the ground by."""
-    if not roles.down or not s.sweep_v.size:
-        return s
     search = params.yaw_search
-    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
-    if not _daylit(params, roles, reading, s, fit):
+    if not (roles.down and s.sweep_v.size and _side_facing(params, roles)):
         return s
+    fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
     side_v = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
-    b = side_v - float(np.median(s.sweep_down_v))
+    if not _ambient_dominated(search, reading, side_v, fit):
+        return s
+    # The downward PDs' level does not change as the drone turns: their filtered one.
+    b = side_v - float(np.mean(s.filtered_v[list(roles.down)]))
     return replaced(s, sweep_v=attitude_corrected_v(s.sweep_v, s.sweep_up, b))
 
 
@@ -144,15 +145,14 @@ def _after_yaw_sweep(params, roles, reading, s, obs):
     s = _daylight_corrected(params, roles, reading, s)
     fit = fit_yaw_sweep(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
     floor = params.noise_floor_v(reading)
-    side_facing = roles.motorized and search.sweep_tilt_rad <= params.hold.tilt_tolerance_rad
+    side_facing = _side_facing(params, roles)
     if side_facing:
         background = sweep_background_v(s.sweep_x_rad, s.sweep_v, search.sweep_bins)
         s = replaced(s, background_v=max(background, reading.dark_v))
     directional = 2.0 * fit.amplitude_v >= floor
     if side_facing:
-        ambient = (s.background_v - reading.dark_v
-                   > search.ambient_contrast_ratio * 2.0 * fit.amplitude_v)
-        s = replaced(s, ambient_mode=ambient, ambient_ab_v=())
+        s = replaced(s, ambient_mode=_ambient_dominated(search, reading, s.background_v, fit),
+                     ambient_ab_v=())
     if directional:
         direction_rad, error_rad = _sweep_heading(params, reading, s, fit)
         level = max(fit.offset_v - reading.dark_v, floor)
