@@ -57,11 +57,12 @@ RECEIVERS = [(case, r.name) for case in CASES for r in REFERENCES[case].receiver
 # - Beside an edge (0.12-0.15 m from a door jamb, the corridor's corner, the box's back
 #   face): the receiver's volume cell holds geometry, and nodes across the edge that
 #   it sees, in light it does not get, enter the interpolation.
-# - Looking down at the floor lit around the source: that bright spot is compact, and
-#   the volume puts its light in a direction bin (0.2 rad wide) whose mean direction
-#   is not the spot's (+5 % at the node itself in the door case), and the nodes around
-#   the receiver see the spot differently (-16 % to +182 % there).
-BESIDE_AN_EDGE, LOOKING_DOWN = "beside an edge", "looking down at the lit floor"
+# - Looking down (the m = 1 source shines upwards, so the floor is dark to the first
+#   bounce and the light comes from the walls' lower parts, near the horizon): the
+#   nodes' own 2048-ray gathers read +2.5 to +7 % there (scripts/fast_path_error.py
+#   --nodes: the node quadrature), and the first bounce bends inside a cell that the
+#   refinement, which tests the bounces' sum (1.8 % at its centre), left whole.
+BESIDE_AN_EDGE, LOOKING_DOWN = "beside an edge", "looking down, light near the horizon"
 FAST_PATH_KNOWN_MISSES = {
     ("door", "beside_door_jamb"): ("+12 % / +6.9 %", BESIDE_AN_EDGE),
     ("corridor", "beside_corner_edge"): ("+42 % / +17 %", BESIDE_AN_EDGE),

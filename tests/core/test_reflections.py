@@ -501,7 +501,7 @@ def test_bright_patches_as_point_sources_agree_with_many_rays():
     # direction, instead of by ray hits: with 2048 rays that must agree with 32 times
     # as many rays that read those patches as well.
     from aira_drake.light.emitters import emitters_from_scene
-    from aira_drake.light.reflections.volume import _explicit_patches
+    from aira_drake.light.reflections.volume import explicit_patches
 
     scene = dataclasses.replace(divided_room_scene(), emitters=[sc.Emitter(
         name="bulb", position=[-1.0, -0.5, 0.1], direction=[0, 0, 1], radiant_power_w=1.0,
@@ -509,7 +509,7 @@ def test_bright_patches_as_point_sources_agree_with_many_rays():
     geometry = SceneGeometry.from_scene(scene, room_cell_m=0.5)
     settings = ReflectionSettings(bounces=1, volume_spacing_m=2.0, max_volume_gathers=1)
     model = ReflectionModel.build(geometry, emitters_from_scene(scene), settings)
-    explicit = _explicit_patches(model.light, settings)
+    explicit = explicit_patches(model.light, settings)
     assert 0 < explicit.sum() < len(explicit)
     side = settings.volume_direction_side
     p = np.array([[1.9, 1.6, 1.6], [-2.2, 1.7, 0.6], [2.0, -1.5, 2.2]])
@@ -521,6 +521,29 @@ def test_bright_patches_as_point_sources_agree_with_many_rays():
     cosines = np.maximum(normals @ model.volume.directions.T, 0.0)  # (3, bins)
     np.testing.assert_allclose((with_points * cosines).sum(1),
                                (many_rays * cosines).sum(1), rtol=0.03)
+
+
+def test_node_quadrature_error_reads_the_stored_nodes_at_the_volumes_ray_count(
+        divided_room):
+    # scripts/fast_path_error.py --nodes: re-gathered with the volume's own rays, a node
+    # is its stored bins, so the error it reports is the shipped volume's own.
+    from aira_drake.evaluation.fast_path_error import node_quadrature_error
+
+    _, _, model = divided_room
+    vol = model.volume
+    m = model.settings.volume_rays
+    err = node_quadrature_error(model, 6, np.random.default_rng(3), (m, 2 * m))
+    rng = np.random.default_rng(3)  # the same draws as the function's
+    rows = rng.choice(np.flatnonzero(vol.valid), 6, replace=False)
+    n = rng.normal(size=(6, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    stored = np.einsum("nkb,nb->n", vol.probes[rows].astype(float),
+                       np.maximum(n @ vol.directions.T, 0.0))
+    reference = model.reflected_irradiance_reference(vol.positions[rows], n).sum(0)
+    np.testing.assert_allclose(err.total[0], stored / reference - 1.0, rtol=1e-5,
+                               atol=1e-6)
+    assert not np.allclose(err.total[1], err.total[0])  # twice the rays: other sums
+    assert [row["rays"] for row in err.summary()] == [m, 2 * m]
 
 
 def test_bricks_refine_where_the_field_bends(divided_room):

@@ -133,7 +133,7 @@ class IrradianceVolume:
         """Nodes, validity, probe values and bricks of a gather.SurfaceLight, the node
         gathers shared among `workers` processes (bit-identical for any count)."""
         E, K = len(light.emitters), light.bounces
-        directions = _direction_bins(settings)
+        directions = bin_directions(settings)
         v = light.patches.vertices.reshape(-1, 3)
         lo, hi = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
         spacing = settings.volume_spacing_m
@@ -158,7 +158,7 @@ class IrradianceVolume:
         vol.clear = _clear_cells(geometry, vol)
         if len(light.patches) == 0 or E * K == 0:
             return vol
-        explicit = _explicit_patches(light, settings)
+        explicit = explicit_patches(light, settings)
 
         def gather(points):
             return sphere_gather(light, points, settings.volume_rays,
@@ -440,7 +440,7 @@ def _bin_response(c: np.ndarray, angular_response) -> np.ndarray:
     return response
 
 
-def _explicit_patches(light, settings) -> np.ndarray:
+def explicit_patches(light, settings) -> np.ndarray:
     """(P,) bool: the patches the emitter refinement cut (closer to an emitter than
     the base patch size), whose first bounce the nodes add as point sources
     (gather.sphere_gather): small, and the brightest per area."""
@@ -452,7 +452,7 @@ def _explicit_patches(light, settings) -> np.ndarray:
     return near
 
 
-def _direction_bins(settings) -> np.ndarray:
+def bin_directions(settings) -> np.ndarray:
     """(bins, 3) the mean unit direction of each direction bin's gather rays."""
     side = settings.volume_direction_side
     rays = sphere_directions(settings.volume_rays)
