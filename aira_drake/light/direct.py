@@ -44,9 +44,20 @@ def direct_irradiance(geometry: SceneGeometry, emitters: Sequence, points_W, nor
             (aira_drake.sensing.package_response). See responses_per_emitter.
         emitter_power_scale: (len(emitters),) multiplies each emitter's power.
     """
-    p = np.asarray(points_W, float).reshape(-1, 3)
     n = np.asarray(normals_W, float).reshape(-1, 3)
-    n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    return direct_irradiance_unit(
+        geometry, emitters, points_W, n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None],
+        fov_deg=fov_deg, angular_response=angular_response,
+        emitter_power_scale=emitter_power_scale)
+
+
+def direct_irradiance_unit(geometry: SceneGeometry, emitters: Sequence, points_W,
+                           unit_normals_W: np.ndarray, *, fov_deg: float = 90.0,
+                           angular_response=None, emitter_power_scale=None) -> np.ndarray:
+    """direct_irradiance for normals already of unit length (N, 3), as the final
+    gather's hit points have: it skips normalising them again."""
+    p = np.asarray(points_W, float).reshape(-1, 3)
+    n = unit_normals_W
     E = np.zeros(len(p))
     if len(p) == 0:
         return E

@@ -35,7 +35,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from aira_drake.light.direct import direct_irradiance, responses_per_emitter
+from aira_drake.light.direct import direct_irradiance_unit, responses_per_emitter
 from aira_drake.light.reflections.octahedral import direction_bins
 from aira_drake.light.reflections.patches import Patches
 from aira_drake.scene.geometry import SURFACE_EPSILON_M, SceneGeometry
@@ -95,6 +95,10 @@ class SurfaceLight:
         self.incident_w_m2 = np.asarray(incident_w_m2, float)
         self.bounces = self.incident_w_m2.shape[1]
         self._face_normal = np.asarray(geometry.face_normals, float).reshape(-1, 3)
+        # normalised once as direct_irradiance would normalise them at every hit
+        length = np.sqrt(np.einsum("ij,ij->i", self._face_normal, self._face_normal))
+        self._unit_face_normal = self._face_normal / np.where(length > 0.0, length, 1.0
+                                                              )[:, None]
 
     def radiance(self, origins_W, directions_W, explicit=None) -> np.ndarray:
         """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray (unit
@@ -111,11 +115,14 @@ class SurfaceLight:
         if K == 0 or not len(o):
             return out
         tri, dist, u, v = self.geometry.first_hit_barycentric(o, d)
-        normal = self._face_normal[np.where(tri >= 0, tri, 0)]
-        front = np.flatnonzero((tri >= 0) & ((d * normal).sum(axis=1) < 0.0))
+        hit = np.flatnonzero(tri >= 0)
+        normal = self._face_normal[tri[hit]]
+        facing = np.einsum("ij,ij->i", d[hit], normal) < 0.0
+        front = hit[facing]
         if not len(front):
             return out
-        face, normal = tri[front], normal[front]
+        face = tri[front]
+        unit_normal = self._unit_face_normal[face]
         point = o[front] + d[front] * dist[front, None]
         rho_pi = self.geometry.reflectance[face] / math.pi
         first = np.ones(len(front), bool)
@@ -123,14 +130,16 @@ class SurfaceLight:
             patch = self.patches.tree.locate(face, point, (u[front], v[front]))
             on = patch >= 0
             if explicit is not None:  # the same test as explicit_first_bounce's
-                safe = np.where(on, patch, 0)
-                gap = self.patches.centroid[safe] - o[front]
-                first[on & explicit[safe] & ((gap * gap).sum(-1) > (
-                    EXPLICIT_DISTANCE * self.patches.radius[safe]) ** 2)] = False
+                near = np.flatnonzero(on)
+                near = near[explicit[patch[near]]]
+                hot = patch[near]
+                gap = self.patches.centroid[hot] - o[front[near]]
+                first[near[(gap * gap).sum(-1) > (
+                    EXPLICIT_DISTANCE * self.patches.radius[hot]) ** 2]] = False
         lit = np.flatnonzero(first)  # the rays whose first bounce is traced here
         for e, emitter in enumerate(self.emitters):
-            out[e, 0, front[lit]] = rho_pi[lit] * direct_irradiance(
-                self.geometry, [emitter], point[lit], normal[lit])
+            out[e, 0, front[lit]] = rho_pi[lit] * direct_irradiance_unit(
+                self.geometry, [emitter], point[lit], unit_normal[lit])
         if K > 1:
             out[:, 1:, front[on]] = (rho_pi[on]
                                      * self.incident_w_m2[:, 1:K, patch[on]])
@@ -263,6 +272,10 @@ class _SphereBatch:
         self.hot = (np.flatnonzero(explicit) if explicit is not None and light.bounces > 0
                     else np.zeros(0, int))
         self.explicit = explicit if len(self.hot) else None
+        # The point sources' own sum needs only the patches some emitter lights (the
+        # others add zeros); the rays still skip every explicit patch's first bounce.
+        if len(self.hot):
+            self.hot = self.hot[(light.incident_w_m2[:, 0, self.hot] > 0.0).any(axis=0)]
 
     def __call__(self, p: np.ndarray) -> np.ndarray:
         light, n_rays, n_bins = self.light, len(self.dirs), self.side * self.side
