@@ -22,7 +22,7 @@ import numpy as np
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.light.light_field import point_irradiance
 from aira_drake.light.reflections.model import default_cache_dir
-from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene
 from systems.run.episode_runner import simulate_episode
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -103,8 +103,7 @@ def episode_fingerprint(scenario: Scenario) -> dict:
 def light_fingerprint(scene_name, point, normal, bounces) -> dict:
     scene = load_scene(SCENES / scene_name)
     value = point_irradiance(scene, np.array(point, float), np.array(normal, float),
-                             bounces=bounces, method="reference", cache_dir=default_cache_dir(),
-                             scene_hash=scene_content_hash(SCENES / scene_name))
+                             bounces=bounces, method="reference", cache_dir=default_cache_dir())
     return json.loads(json.dumps(value, default=float))
 
 

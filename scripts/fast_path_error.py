@@ -20,7 +20,7 @@ from aira_drake.light.reflections.model import default_cache_dir
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.light.scene_reflections import scene_reflections
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene
 
 
 def main() -> None:
@@ -49,8 +49,7 @@ def main() -> None:
             scene = with_lambertian_emitters(scene, args.lambertian_order, args.power_w)
         geometry = SceneGeometry.from_scene(scene)
         model = scene_reflections(geometry, emitters_from_scene(scene),
-                                  ReflectionSettings().bounces, cache_dir=default_cache_dir(),
-                                  scene_hash=scene_content_hash(path))
+                                  ReflectionSettings().bounces, cache_dir=default_cache_dir())
         if args.nodes:
             node = node_quadrature_error(model, args.nodes, np.random.default_rng(args.seed),
                                          tuple(args.node_rays))

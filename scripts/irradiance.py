@@ -32,7 +32,7 @@ from aira_drake.light.light_field import DIRECT_ONLY, point_irradiance
 from aira_drake.light.reflections.model import default_cache_dir
 from aira_drake.scenario import Scenario, load_scenario
 from aira_drake.sensing.point_reading import point_reading
-from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene
 from aira_drake.typed_yaml import SceneError
 
 
@@ -75,8 +75,7 @@ def main(argv=None) -> int:
         result = point_irradiance(
             scene, args.at, args.normal, fov_deg=args.fov_deg, bounces=args.bounces,
             method="reference" if args.reference else "fast",
-            cache_dir=args.cache_dir or default_cache_dir(),
-            scene_hash=scene_content_hash(args.scene) if args.bounces > 0 else None)
+            cache_dir=args.cache_dir or default_cache_dir())
     except SceneError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -104,7 +103,6 @@ def _photodiode(args) -> int:
             scenario, load_scene(args.scene), args.at, args.normal,
             method="reference" if args.reference else "fast",
             cache_dir=args.cache_dir or default_cache_dir(),
-            scene_hash=scene_content_hash(args.scene) if args.bounces > 0 else None,
             data_rate_sps=args.data_rate)
     except (SceneError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -28,7 +28,6 @@ from aira_drake.light.reflections.model import default_cache_dir
 from aira_drake.light.scene_reflections import scene_reflections
 from aira_drake.scenario import (Scenario, load_scenario_scene, resolved_start,
                                  uses_lockin, validate_faults, validate_scenario)
-from aira_drake.scene.loading import scene_content_hash
 from aira_drake.scene.schema import RoomReflectance
 from aira_drake.typed_yaml import SceneError
 from systems.light.altimeter import AltimeterStrayLight
@@ -146,8 +145,7 @@ def MakeLandingDiagram(scenario: Scenario, meshcat=None, *, scene=None, geometry
     bulb.set_name(BULB)
     if reflections is None and scenario.reflection_bounces > 0:
         reflections = scene_reflections(
-            geometry, emitters, scenario.reflection_bounces, cache_dir=default_cache_dir(),
-            scene_hash=scene_content_hash(scenario.scene_file))
+            geometry, emitters, scenario.reflection_bounces, cache_dir=default_cache_dir())
     transport = builder.AddSystem(LightTransport(
         geometry, emitters, rig, Receiver.for_scenario(scenario, scene), reflections,
         daylight=None if scene.ambient is None else Daylight.for_scenario(scene.ambient,

@@ -39,7 +39,7 @@ from aira_drake.light import mitsuba_scene
 from aira_drake.light.emitters import emitters_from_scene
 from aira_drake.light.light_field import point_irradiance
 from aira_drake.scene.geometry import SceneGeometry
-from aira_drake.scene.loading import load_scene, scene_content_hash
+from aira_drake.scene.loading import load_scene
 from aira_drake.scene.schema import Lambertian, Scene
 
 # ----------------------------------------------------------------------------------
@@ -342,8 +342,7 @@ def compare_with_mitsuba(scene_path, receivers: list[Receiver], *, bounces: int 
     geometry = SceneGeometry.from_scene(scene)
     t0 = time.perf_counter()
     model = ReflectionModel.build(geometry, emitters_from_scene(scene),
-                                  cache_dir=cache_dir or default_cache_dir(),
-                                  scene_hash=scene_content_hash(scene_path))
+                                  cache_dir=cache_dir or default_cache_dir())
     precompute_s = 0.0 if model.from_cache else time.perf_counter() - t0
     if bounces > model.bounces:
         raise ValueError(f"the default ReflectionModel has {model.bounces} bounces; "

@@ -260,8 +260,7 @@ def ours_at_reference(ref: StoredReference, cache_dir=None) -> dict:
         scene = mc.with_lambertian_emitters(scene, ref.lambertian_order, ref.power_w)
     model = scene_reflections(
         SceneGeometry.from_scene(scene), emitters_from_scene(scene), ref.bounces,
-        cache_dir=cache_dir or default_cache_dir(),
-        scene_hash=scene_content_hash(ref.scene_path))
+        cache_dir=cache_dir or default_cache_dir())
     p = np.array([r.position_m for r in ref.receivers], float)
     n = np.array([r.normal for r in ref.receivers], float)
     return {"reference": model.reflected_irradiance_reference(p, n),

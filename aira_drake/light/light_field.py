@@ -32,8 +32,7 @@ DIRECT_ONLY = "direct_only"  # the "method" of a query without reflections (boun
 
 
 def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
-                     bounces: int = 3, method: str = "fast", cache_dir=None,
-                     scene_hash: str | None = None) -> dict:
+                     bounces: int = 3, method: str = "fast", cache_dir=None) -> dict:
     """Irradiance (W/m^2) on an ideal cosine receiver at p_W with normal n_W.
 
     Returns {"direct_w_m2": float, "reflected_w_m2": [per bounce], "total_w_m2": float,
@@ -43,7 +42,7 @@ def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
     (ReflectionModel.reflected_irradiance), or "reference", the brute-force gather over
     every patch (reflected_irradiance_reference). With bounces 0, ``reflected_w_m2``
     is [] and "method" is DIRECT_ONLY. ``cache_dir`` holds the per-scene precomputation
-    (None: not cached) and ``scene_hash`` (scene.scene_content_hash) enters its key.
+    (None: not cached), keyed by what the transport depends on.
     """
     from aira_drake.light.scene_reflections import scene_reflections
 
@@ -57,8 +56,7 @@ def point_irradiance(scene: scene_mod.Scene, p_W, n_W, *, fov_deg: float = 90.0,
     n = np.asarray(n_W, float)[None, :]
     direct = float(direct_irradiance(geometry, sources, p, n, fov_deg=fov_deg)[0])
     reflected: list[float] = []
-    model = scene_reflections(geometry, sources, bounces, cache_dir=cache_dir,
-                              scene_hash=scene_hash)
+    model = scene_reflections(geometry, sources, bounces, cache_dir=cache_dir)
     if model is not None:
         gather = (model.reflected_irradiance if method == "fast"
                   else model.reflected_irradiance_reference)

@@ -14,12 +14,10 @@ same.
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
-from aira_drake.light.reflections.model import ReflectionModel
+from aira_drake.light.reflections.model import ReflectionModel, model_cache_key
 from aira_drake.light.reflections.settings import ReflectionSettings
 from aira_drake.scene.geometry import SceneGeometry
 
@@ -29,15 +27,10 @@ except ImportError:  # pragma: no cover  (not POSIX: build without the lock)
     fcntl = None
 
 
-def _lock_name(emitters: Sequence, bounces: int, scene_hash: str | None) -> str:
-    """File name of the lock for one model. Models that differ only in what this leaves
-    out share a lock: they are built one after the other, which is still correct."""
-    parts = [str(scene_hash), int(bounces)]
-    for e in emitters:
-        parts.append([e.name, [float(v) for v in e.p_WS], [float(v) for v in e.axis_W],
-                      float(e.radiant_power_w), type(e.pattern).__name__])
-    digest = hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:32]
-    return f"build-{digest}.lock"
+def _lock_name(geometry: SceneGeometry, emitters: Sequence, settings: ReflectionSettings
+               ) -> str:
+    """File name of the lock for one model: its cache key."""
+    return f"build-{model_cache_key(geometry, emitters, settings)[:32]}.lock"
 
 
 @contextlib.contextmanager
@@ -57,8 +50,7 @@ def _build_lock(cache_dir: Path, name: str):
 
 
 def scene_reflections(geometry: SceneGeometry, emitters: Sequence, bounces: int, *,
-                      cache_dir: str | Path | None, scene_hash: str | None
-                      ) -> ReflectionModel | None:
+                      cache_dir: str | Path | None) -> ReflectionModel | None:
     """The diffuse reflections of orders 1..bounces (default ReflectionSettings), or None
     for bounces 0 (direct light only).
 
@@ -67,7 +59,6 @@ def scene_reflections(geometry: SceneGeometry, emitters: Sequence, bounces: int,
         emitters: emitters.PointEmitter list at nominal power.
         bounces: K >= 0.
         cache_dir: where the precomputation is cached; None: not cached, not locked.
-        scene_hash: scene.loading.scene_content_hash of the scene file; enters the key.
     """
     if bounces < 0:
         raise ValueError(f"bounces must be >= 0, got {bounces}")
@@ -75,8 +66,7 @@ def scene_reflections(geometry: SceneGeometry, emitters: Sequence, bounces: int,
         return None
     settings = ReflectionSettings(bounces=bounces)
     if cache_dir is None:
-        return ReflectionModel.build(geometry, emitters, settings, scene_hash=scene_hash)
+        return ReflectionModel.build(geometry, emitters, settings)
     cache_dir = Path(cache_dir)
-    with _build_lock(cache_dir, _lock_name(emitters, bounces, scene_hash)):
-        return ReflectionModel.build(geometry, emitters, settings, cache_dir=cache_dir,
-                                     scene_hash=scene_hash)
+    with _build_lock(cache_dir, _lock_name(geometry, emitters, settings)):
+        return ReflectionModel.build(geometry, emitters, settings, cache_dir=cache_dir)

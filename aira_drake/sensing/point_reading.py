@@ -23,7 +23,7 @@ from aira_drake.scene.geometry import SceneGeometry
 
 
 def point_reading(scenario, scene, p_W, n_W, *, method: str = "fast", cache_dir=None,
-                  scene_hash: str | None = None, data_rate_sps: float | None = None
+                  data_rate_sps: float | None = None
                   ) -> dict:
     """A photodiode of `scenario` (its photodiode, ADC, filters, receiver switches and
     reflection_bounces) at p_W facing n_W in `scene`, every emitter at nominal power.
@@ -53,8 +53,7 @@ def point_reading(scenario, scene, p_W, n_W, *, method: str = "fast", cache_dir=
     direct = float(receiver.effective_irradiance(geometry, sources, p, n)[0])
     reflected: list[float] = []
     bounces = scenario.reflection_bounces
-    model = scene_reflections(geometry, sources, bounces, cache_dir=cache_dir,
-                              scene_hash=scene_hash)
+    model = scene_reflections(geometry, sources, bounces, cache_dir=cache_dir)
     if model is not None:
         gather = (model.reflected_irradiance if method == "fast"
                   else model.reflected_irradiance_reference)

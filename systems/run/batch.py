@@ -82,7 +82,6 @@ def prepared_scene(scenario: Scenario, light_source: str):
         from aira_drake.light.reflections.model import default_cache_dir
         from aira_drake.light.scene_reflections import scene_reflections
         from aira_drake.scene.geometry import SceneGeometry
-        from aira_drake.scene.loading import scene_content_hash
 
         scene = episode_scene(scenario, light_source)
         geometry = SceneGeometry.from_scene(scene)
@@ -90,7 +89,7 @@ def prepared_scene(scenario: Scenario, light_source: str):
         # that start on the same scene build it once (the others wait for its file).
         reflections = scene_reflections(
             geometry, emitters.emitters_from_scene(scene), scenario.reflection_bounces,
-            cache_dir=default_cache_dir(), scene_hash=scene_content_hash(scenario.scene_file))
+            cache_dir=default_cache_dir())
         cache[key] = (scene, geometry, reflections)
     return cache[key]
 

@@ -293,24 +293,29 @@ def reflections_line(r: dict) -> str:
             f"{r['fast_vs_reference_max_rel_error']:.1%} of the reflected light")
 
 
-def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False, one_core: bool = True,
+def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False,
+                   reflections_only: bool = False, one_core: bool = True,
                    json_path=None, log=print) -> list[dict]:
     """Runs the benchmarks (module docstring), logging one line each; returns their
     results (also written to json_path when given).
 
     The sweep runs first, on every core this process may use (its workers inherit the
     affinity); then, with one_core, the process is pinned to one core.
+    reflections_only: only the reflections' precomputation (no sweep, no episodes).
     """
-    results = [bench_sweep()]
-    log(sweep_line(results[0]))
+    results = [] if reflections_only else [bench_sweep()]
+    if results:
+        log(sweep_line(results[0]))
     if not sweep_only:
         if one_core and hasattr(os, "sched_setaffinity"):
             os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-        for bench in (bench_default_landing, bench_nlos_episode, bench_apriltag_landing):
+        for bench in (() if reflections_only else
+                      (bench_default_landing, bench_nlos_episode, bench_apriltag_landing)):
             results.append(bench(repeats))
             log(episode_line(results[-1]))
-        results.append(bench_startup(max(repeats, 5)))
-        log(startup_line(results[-1]))
+        if not reflections_only:
+            results.append(bench_startup(max(repeats, 5)))
+            log(startup_line(results[-1]))
         for scene in (DOOR_SCENE, HALL_SCENE):
             results.append(bench_reflections(scene))
             log(reflections_line(results[-1]))

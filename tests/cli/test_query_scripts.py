@@ -126,7 +126,6 @@ def test_irradiance_bounces_per_order(tmp_path):
 def test_irradiance_defaults_to_three_bounces_on_the_flights_fast_path(tmp_path):
     from aira_drake.light.scene_reflections import scene_reflections
     from aira_drake.scene.geometry import SceneGeometry
-    from aira_drake.scene.loading import scene_content_hash
 
     at, normal = (1.0, 0.5, 1.2), (0.6, 0.0, 0.8)
     cache = tmp_path / "cache"
@@ -137,8 +136,7 @@ def test_irradiance_defaults_to_three_bounces_on_the_flights_fast_path(tmp_path)
     # the precomputation the script cached
     scene = load_scene(LAMBERTIAN)
     model = scene_reflections(SceneGeometry.from_scene(scene),
-                              emitters.emitters_from_scene(scene), 3, cache_dir=cache,
-                              scene_hash=scene_content_hash(LAMBERTIAN))
+                              emitters.emitters_from_scene(scene), 3, cache_dir=cache)
     assert model.from_cache
     flight = float(model.reflected_total(np.array([at]), np.array([normal]))[0])
     assert sum(out["reflected_w_m2"]) == pytest.approx(flight, rel=1e-9)

@@ -128,8 +128,7 @@ def ours():
             scene = _scene(ref)
             model = ReflectionModel.build(
                 SceneGeometry.from_scene(scene), emitters_from_scene(scene),
-                ReflectionSettings(bounces=3), cache_dir=REFLECTIONS_CACHE_DIR,
-                scene_hash=scene_content_hash(ref.scene_path))
+                ReflectionSettings(bounces=3), cache_dir=REFLECTIONS_CACHE_DIR)
             p = np.array([r.position_m for r in ref.receivers], float)
             n = np.array([r.normal for r in ref.receivers], float)
             results[case] = {"reference": model.reflected_irradiance_reference(p, n),

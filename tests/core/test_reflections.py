@@ -7,6 +7,7 @@ Barry quadrature with occlusion, and the fast irradiance volume against the refe
 import dataclasses
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -657,18 +658,21 @@ def test_points_inside_the_wall_are_found(divided_room):
     np.testing.assert_array_equal(vol.valid[~on_face], ~inside[~on_face])
 
 
+# Cache mechanics only: a coarse model whose refinement stops early builds in seconds.
+CACHE_TEST_SETTINGS = ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0,
+                                         max_volume_gathers=300)
+
+
 def test_cache_round_trip_and_invalidation(tmp_path):
     scene = dataclasses.replace(divided_room_scene(), boxes=[])
     from aira_drake.light.emitters import emitters_from_scene
 
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters_from_scene(scene)
-    settings = ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
-    first = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                  scene_hash="a")
+    settings = CACHE_TEST_SETTINGS
+    first = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert not first.from_cache and len(list(tmp_path.glob("*.npz"))) == 1
-    again = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                  scene_hash="a")
+    again = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert again.from_cache and again.cache_key == first.cache_key
     p, n = np.array([[0.3, 0.2, 1.0]]), np.array([[0.0, 0.0, -1.0]])
     np.testing.assert_array_equal(again.reflected_irradiance(p, n),
@@ -676,23 +680,43 @@ def test_cache_round_trip_and_invalidation(tmp_path):
     darker = dataclasses.replace(scene, room=dataclasses.replace(
         scene.room, reflectance=sc.RoomReflectance(floor=0.1)))
     changes = [
-        (SceneGeometry.from_scene(darker), sources, settings, "a"),
-        (geometry, sources, dataclasses.replace(settings, bounces=3), "a"),
-        (geometry, [dataclasses.replace(sources[0], radiant_power_w=2.0)], settings, "a"),
-        (geometry, sources, settings, "b"),
+        (SceneGeometry.from_scene(darker), sources, settings),
+        (geometry, sources, dataclasses.replace(settings, bounces=3)),
+        (geometry, [dataclasses.replace(sources[0], radiant_power_w=2.0)], settings),
     ]
-    for g, s, st, h in changes:
-        model = ReflectionModel.build(g, s, st, cache_dir=tmp_path, scene_hash=h)
+    for g, s, st in changes:
+        model = ReflectionModel.build(g, s, st, cache_dir=tmp_path)
         assert not model.from_cache and model.cache_key != first.cache_key
     # a damaged cache file is rebuilt, not trusted
     path = next(tmp_path.glob(f"reflections-{first.cache_key[:32]}.npz"))
     path.write_bytes(b"not a cache")
-    rebuilt = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                    scene_hash="a")
+    rebuilt = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert not rebuilt.from_cache
     np.testing.assert_array_equal(rebuilt.reflected_irradiance(p, n),
                                   first.reflected_irradiance(p, n))
 
+
+def test_the_cache_key_follows_the_optics_not_the_scene_files_text(tmp_path):
+    # Editing a scene's description, comments or starts keeps its precomputation (a
+    # rebuild costs a minute or two); changing what light does in it does not.
+    from aira_drake.light.emitters import emitters_from_scene
+    from aira_drake.light.reflections.model import model_cache_key
+    from aira_drake.scene.loading import load_scene
+
+    text = (Path(__file__).resolve().parents[2] / "scenes" / "nlos_env4.yaml").read_text()
+    assert "description: >\n" in text and "glass_transmittance: 0.98" in text
+
+    def key(variant: str) -> str:
+        path = tmp_path / "scene.yaml"
+        path.write_text(variant)
+        scene = load_scene(path)
+        return model_cache_key(SceneGeometry.from_scene(scene), emitters_from_scene(scene),
+                               ReflectionSettings())
+
+    base = key(text)
+    edited = text.replace("description: >\n", "description: >\n  Edited by a user.\n")
+    assert key(edited + "\n# a comment\n") == base
+    assert key(text.replace("glass_transmittance: 0.98", "glass_transmittance: 0.9")) != base
 
 
 def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_only(
@@ -703,15 +727,15 @@ def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_
     scene = dataclasses.replace(divided_room_scene(), boxes=[])
     geometry = SceneGeometry.from_scene(scene)
     sources = emitters_from_scene(scene)
-    settings = ReflectionSettings(bounces=2, patch_size_m=2.0, volume_spacing_m=1.0)
-    ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path, scene_hash="a")
+    settings = CACHE_TEST_SETTINGS
+    ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     reads = []
     real_read = ReflectionModel._read
     monkeypatch.setattr(ReflectionModel, "_read", staticmethod(
         lambda path, key: reads.append(path) or real_read(path, key)))
     monkeypatch.setattr(model_lib, "_LOADED", {})
-    one, two = (ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                      scene_hash="a") for _ in range(2))
+    one, two = (ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
+           for _ in range(2))
     assert one.from_cache and two.from_cache and len(reads) == 1
     assert two.incident_w_m2 is one.incident_w_m2 and two.volume is one.volume
     with pytest.raises(ValueError):  # shared: nobody may change them in place
@@ -724,8 +748,7 @@ def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_
     path.unlink()
     path.write_bytes(data)
     os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 10**9))
-    three = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                  scene_hash="a")
+    three = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert three.from_cache and len(reads) == 2 and three.volume is not one.volume
     # A compressed file, as the cache was written before, is read and rewritten stored.
     import zipfile
@@ -734,14 +757,12 @@ def test_a_cached_model_is_read_once_per_process_and_its_arrays_are_shared_read_
         np.savez_compressed(path, **{k: stored[k] for k in stored.files})
     assert {i.compress_type for i in zipfile.ZipFile(path).infolist()} == {
         zipfile.ZIP_DEFLATED}
-    four = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                 scene_hash="a")
+    four = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert four.from_cache and len(reads) == 3
     assert {i.compress_type for i in zipfile.ZipFile(path).infolist()} == {
         zipfile.ZIP_STORED}
     np.testing.assert_array_equal(four.incident_w_m2, one.incident_w_m2)
-    five = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path,
-                                 scene_hash="a")
+    five = ReflectionModel.build(geometry, sources, settings, cache_dir=tmp_path)
     assert len(reads) == 3 and five.volume is four.volume  # the rewrite is remembered
 
 def test_settings_are_validated():

@@ -103,8 +103,13 @@ def _unit(v):
     return v / np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
 
 
-def _hash_inputs(geometry: SceneGeometry, emitters, settings: ReflectionSettings,
-                 scene_hash: str | None) -> str:
+def model_cache_key(geometry: SceneGeometry, emitters, settings: ReflectionSettings
+                    ) -> str:
+    """SHA-256 hex digest of everything a model depends on: the transport's version,
+    the settings, the optical mesh and its reflectances, the station's glass, and each
+    emitter's position, axis, power and pattern. Not the scene file's text: scenes with
+    the same optics share a model, and editing a scene's starts, description or
+    comments keeps its cache (until 2026-12-18 the file's hash was in the key too)."""
     h = hashlib.sha256()
     # The package's name before it was split into aira_drake/light/reflections/: kept,
     # so that caches written then are still found (their contents did not change).
@@ -124,7 +129,6 @@ def _hash_inputs(geometry: SceneGeometry, emitters, settings: ReflectionSettings
         # the pattern, sampled: any pattern class hashes by what it radiates
         h.update(np.ascontiguousarray(e.pattern.intensity_per_watt(theta),
                                       np.float64).tobytes())
-    h.update(str(scene_hash).encode())
     return h.hexdigest()
 
 
@@ -186,7 +190,7 @@ class ReflectionModel:
     @classmethod
     def build(cls, geometry: SceneGeometry, emitters: Sequence,
               settings: ReflectionSettings = ReflectionSettings(), *,
-              cache_dir: str | Path | None = None, scene_hash: str | None = None,
+              cache_dir: str | Path | None = None,
               workers: int | None = None) -> "ReflectionModel":
         """Precompute (or read from ``cache_dir``) everything receiver-independent.
 
@@ -195,11 +199,10 @@ class ReflectionModel:
             emitters: emitters.PointEmitter list (nominal powers).
             settings: the discretisation.
             cache_dir: directory for the cache file; None: no disk cache.
-            scene_hash: e.g. scene.loading.scene_content_hash(path); enters the key.
             workers: processes for the volume's gathers; None: build_workers(). The
                 result does not depend on it (and it is not in the key).
         """
-        key = _hash_inputs(geometry, emitters, settings, scene_hash)
+        key = model_cache_key(geometry, emitters, settings)
         path = None
         if cache_dir is not None:
             path = Path(cache_dir) / f"reflections-{key[:32]}.npz"
