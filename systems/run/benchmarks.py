@@ -303,17 +303,17 @@ def run_benchmarks(*, repeats: int = 3, sweep_only: bool = False,
     affinity); then, with one_core, the process is pinned to one core.
     reflections_only: only the reflections' precomputation (no sweep, no episodes).
     """
-    results = [] if reflections_only else [bench_sweep()]
-    if results:
+    results = []
+    if not reflections_only:
+        results.append(bench_sweep())
         log(sweep_line(results[0]))
     if not sweep_only:
         if one_core and hasattr(os, "sched_setaffinity"):
             os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-        for bench in (() if reflections_only else
-                      (bench_default_landing, bench_nlos_episode, bench_apriltag_landing)):
-            results.append(bench(repeats))
-            log(episode_line(results[-1]))
         if not reflections_only:
+            for bench in (bench_default_landing, bench_nlos_episode, bench_apriltag_landing):
+                results.append(bench(repeats))
+                log(episode_line(results[-1]))
             results.append(bench_startup(max(repeats, 5)))
             log(startup_line(results[-1]))
         for scene in (DOOR_SCENE, HALL_SCENE):
