@@ -544,6 +544,10 @@ def test_node_quadrature_error_reads_the_stored_nodes_at_the_volumes_ray_count(
     np.testing.assert_allclose(err.total[0], stored / reference - 1.0, rtol=1e-5,
                                atol=1e-6)
     assert not np.allclose(err.total[1], err.total[0])  # twice the rays: other sums
+    # Unbinned, the same rays weighed at their own directions: the same integral, which
+    # the bins change by a few per cent at most in the bounces' sum (docs/light.md).
+    assert np.abs(err.total_unbinned - err.total).max() < 0.15
+    assert np.abs(err.total_unbinned).max() < 0.15
     assert [row["rays"] for row in err.summary()] == [m, 2 * m]
 
 
