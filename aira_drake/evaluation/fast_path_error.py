@@ -12,7 +12,9 @@ import dataclasses
 import fcl
 import numpy as np
 
+from aira_drake.light.reflections.gather import sphere_directions, sphere_gather
 from aira_drake.light.reflections.model import ReflectionModel
+from aira_drake.light.reflections.volume import bin_directions, explicit_patches
 from aira_drake.scene.geometry import SceneGeometry
 
 # m: the radius of the probe sphere the clearance test places at each candidate.
@@ -115,9 +117,6 @@ def node_quadrature_error(model: ReflectionModel, count: int, rng,
     (bins as the volume's) and compares them, at random unit normals, with the
     reference gather there (model.settings.gather_rays cosine rays). With the
     volume's own ray count the node's stored bins are what it re-gathers."""
-    from aira_drake.light.reflections.gather import sphere_gather
-    from aira_drake.light.reflections.volume import bin_directions, explicit_patches
-
     volume, settings = model.volume, model.settings
     rows = rng.choice(np.flatnonzero(volume.valid), count, replace=False)
     points = volume.positions[rows]
@@ -145,8 +144,6 @@ def node_quadrature_error(model: ReflectionModel, count: int, rng,
 def _unbinned_gather(light, points, normals, n_rays: int, explicit) -> np.ndarray:
     """(EK, N) W/m^2: gather.sphere_gather's rays and point sources, each weighed by
     the cosine at its own direction instead of its bin's."""
-    from aira_drake.light.reflections.gather import sphere_directions
-
     E, K = len(light.emitters), light.bounces
     dirs = sphere_directions(n_rays)
     hot = np.flatnonzero(explicit)

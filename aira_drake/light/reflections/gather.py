@@ -94,11 +94,10 @@ class SurfaceLight:
         self.patches = patches
         self.incident_w_m2 = np.asarray(incident_w_m2, float)
         self.bounces = self.incident_w_m2.shape[1]
-        self._face_normal = np.asarray(geometry.face_normals, float).reshape(-1, 3)
         # normalised once as direct_irradiance would normalise them at every hit
-        length = np.sqrt(np.einsum("ij,ij->i", self._face_normal, self._face_normal))
-        self._unit_face_normal = self._face_normal / np.where(length > 0.0, length, 1.0
-                                                              )[:, None]
+        normal = np.asarray(geometry.face_normals, float).reshape(-1, 3)
+        length = np.sqrt(np.einsum("ij,ij->i", normal, normal))
+        self._unit_face_normal = normal / np.where(length > 0.0, length, 1.0)[:, None]
 
     def radiance(self, origins_W, directions_W, explicit=None) -> np.ndarray:
         """(E, K, M) W/(m^2 sr) leaving the first surface hit by each ray (unit
@@ -116,13 +115,12 @@ class SurfaceLight:
             return out
         tri, dist, u, v = self.geometry.first_hit_barycentric(o, d)
         hit = np.flatnonzero(tri >= 0)
-        normal = self._face_normal[tri[hit]]
+        normal = self._unit_face_normal[tri[hit]]
         facing = np.einsum("ij,ij->i", d[hit], normal) < 0.0
         front = hit[facing]
         if not len(front):
             return out
-        face = tri[front]
-        unit_normal = self._unit_face_normal[face]
+        face, unit_normal = tri[front], normal[facing]
         point = o[front] + d[front] * dist[front, None]
         rho_pi = self.geometry.reflectance[face] / math.pi
         first = np.ones(len(front), bool)
